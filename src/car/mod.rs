@@ -1,0 +1,869 @@
+//! Car parameters: the typed, validated description of a car and its setup,
+//! and [`CarSpec`], the raw TOML document that setup files and `--set`
+//! overrides edit before it is validated into a [`Car`].
+//!
+//! Every key carries its unit in its name; `README.md` lists them all.
+
+pub mod powertrain;
+pub mod reader;
+pub mod tyre;
+
+pub use powertrain::{Differential, DriveState, Layout, Powertrain};
+pub use tyre::{Tyre, TyreParams};
+
+use crate::InputError;
+use reader::{Range, Reader};
+
+/// The embedded cars: `(file name, TOML text)`. The first is the default.
+pub const EMBEDDED_CARS: &[(&str, &str)] = &[
+    ("gt3.toml", include_str!("../../cars/gt3.toml")),
+    ("roadster.toml", include_str!("../../cars/roadster.toml")),
+    (
+        "formula-student.toml",
+        include_str!("../../cars/formula-student.toml"),
+    ),
+    (
+        "single-seater.toml",
+        include_str!("../../cars/single-seater.toml"),
+    ),
+];
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mass {
+    pub total_kg: f64,
+    pub front_weight_fraction: f64,
+    pub cg_height_m: f64,
+    pub yaw_inertia_kg_m2: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    pub wheelbase_m: f64,
+    pub track_front_m: f64,
+    pub track_rear_m: f64,
+    pub steering_ratio: f64,
+    /// Overall width, used to keep the racing line inside the track limits.
+    pub width_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Aero {
+    pub drag_area_m2: f64,
+    pub downforce_area_m2: f64,
+    pub front_downforce_fraction: f64,
+    pub air_density_kg_m3: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Suspension {
+    pub roll_centre_front_m: f64,
+    pub roll_centre_rear_m: f64,
+    /// Spring travel per wheel travel; wheel rate = spring rate * ratio^2.
+    pub motion_ratio_front: f64,
+    pub motion_ratio_rear: f64,
+    /// Camber recovered per degree of body roll (0 = the wheel rolls with the body).
+    pub camber_gain_front_deg_per_deg: f64,
+    pub camber_gain_rear_deg_per_deg: f64,
+}
+
+/// What a setup file changes. Keys the quasi-steady model does not use
+/// (toe, castor, dampers) are kept so the troubleshooter can name them and
+/// a setup round-trips through the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setup {
+    pub spring_front_n_per_mm: f64,
+    pub spring_rear_n_per_mm: f64,
+    pub arb_front_nm_per_deg: f64,
+    pub arb_rear_nm_per_deg: f64,
+    /// Front share of brake force; `None` = ideal distribution.
+    pub brake_bias_front: Option<f64>,
+    pub camber_front_deg: f64,
+    pub camber_rear_deg: f64,
+    pub tyre_pressure_front_bar: f64,
+    pub tyre_pressure_rear_bar: f64,
+    pub toe_front_deg: f64,
+    pub toe_rear_deg: f64,
+    pub castor_deg: f64,
+    pub damper_bump_front_n_s_per_m: f64,
+    pub damper_bump_rear_n_s_per_m: f64,
+    pub damper_rebound_front_n_s_per_m: f64,
+    pub damper_rebound_rear_n_s_per_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Car {
+    pub name: String,
+    /// Where the car came from (file path or embedded name), for messages.
+    pub source: String,
+    pub mass: Mass,
+    pub geometry: Geometry,
+    pub aero: Aero,
+    pub tyre_front: TyreParams,
+    pub tyre_rear: TyreParams,
+    pub powertrain: Powertrain,
+    pub suspension: Suspension,
+    pub setup: Setup,
+}
+
+/// One tunable parameter: its dotted key, unit, allowed range, the step the
+/// TUI uses, and whether the quasi-steady model reacts to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamSpec {
+    pub key: &'static str,
+    pub unit: &'static str,
+    pub min: f64,
+    pub max: f64,
+    pub step: f64,
+    pub modelled: bool,
+    pub description: &'static str,
+}
+
+/// The `[setup]` keys, in the order the setup panel lists them.
+pub const SETUP_PARAMS: &[ParamSpec] = &[
+    ParamSpec {
+        key: "setup.spring_front_n_per_mm",
+        unit: "N/mm",
+        min: 1.0,
+        max: 2000.0,
+        step: 10.0,
+        modelled: true,
+        description: "front spring rate (at the spring)",
+    },
+    ParamSpec {
+        key: "setup.spring_rear_n_per_mm",
+        unit: "N/mm",
+        min: 1.0,
+        max: 2000.0,
+        step: 10.0,
+        modelled: true,
+        description: "rear spring rate (at the spring)",
+    },
+    ParamSpec {
+        key: "setup.arb_front_nm_per_deg",
+        unit: "N·m/deg",
+        min: 0.0,
+        max: 20000.0,
+        step: 100.0,
+        modelled: true,
+        description: "front anti-roll bar, roll stiffness at the axle",
+    },
+    ParamSpec {
+        key: "setup.arb_rear_nm_per_deg",
+        unit: "N·m/deg",
+        min: 0.0,
+        max: 20000.0,
+        step: 100.0,
+        modelled: true,
+        description: "rear anti-roll bar, roll stiffness at the axle",
+    },
+    ParamSpec {
+        key: "setup.brake_bias_front",
+        unit: "fraction",
+        min: 0.3,
+        max: 0.85,
+        step: 0.01,
+        modelled: true,
+        description: "front share of brake force",
+    },
+    ParamSpec {
+        key: "setup.camber_front_deg",
+        unit: "deg",
+        min: -8.0,
+        max: 3.0,
+        step: 0.25,
+        modelled: true,
+        description: "front static camber (negative = top in)",
+    },
+    ParamSpec {
+        key: "setup.camber_rear_deg",
+        unit: "deg",
+        min: -8.0,
+        max: 3.0,
+        step: 0.25,
+        modelled: true,
+        description: "rear static camber (negative = top in)",
+    },
+    ParamSpec {
+        key: "setup.tyre_pressure_front_bar",
+        unit: "bar",
+        min: 0.5,
+        max: 4.0,
+        step: 0.05,
+        modelled: true,
+        description: "front hot tyre pressure",
+    },
+    ParamSpec {
+        key: "setup.tyre_pressure_rear_bar",
+        unit: "bar",
+        min: 0.5,
+        max: 4.0,
+        step: 0.05,
+        modelled: true,
+        description: "rear hot tyre pressure",
+    },
+    ParamSpec {
+        key: "setup.toe_front_deg",
+        unit: "deg",
+        min: -3.0,
+        max: 3.0,
+        step: 0.05,
+        modelled: false,
+        description: "front toe per wheel (positive = toe-in); not simulated",
+    },
+    ParamSpec {
+        key: "setup.toe_rear_deg",
+        unit: "deg",
+        min: -3.0,
+        max: 3.0,
+        step: 0.05,
+        modelled: false,
+        description: "rear toe per wheel (positive = toe-in); not simulated",
+    },
+    ParamSpec {
+        key: "setup.castor_deg",
+        unit: "deg",
+        min: 0.0,
+        max: 15.0,
+        step: 0.5,
+        modelled: false,
+        description: "castor angle; not simulated",
+    },
+    ParamSpec {
+        key: "setup.damper_bump_front_n_s_per_m",
+        unit: "N·s/m",
+        min: 0.0,
+        max: 50000.0,
+        step: 250.0,
+        modelled: false,
+        description: "front bump damping; transient, not simulated",
+    },
+    ParamSpec {
+        key: "setup.damper_bump_rear_n_s_per_m",
+        unit: "N·s/m",
+        min: 0.0,
+        max: 50000.0,
+        step: 250.0,
+        modelled: false,
+        description: "rear bump damping; transient, not simulated",
+    },
+    ParamSpec {
+        key: "setup.damper_rebound_front_n_s_per_m",
+        unit: "N·s/m",
+        min: 0.0,
+        max: 50000.0,
+        step: 250.0,
+        modelled: false,
+        description: "front rebound damping; transient, not simulated",
+    },
+    ParamSpec {
+        key: "setup.damper_rebound_rear_n_s_per_m",
+        unit: "N·s/m",
+        min: 0.0,
+        max: 50000.0,
+        step: 250.0,
+        modelled: false,
+        description: "rear rebound damping; transient, not simulated",
+    },
+];
+
+/// Tunable keys outside `[setup]` that a setup change or the troubleshooter
+/// may touch.
+pub const OTHER_PARAMS: &[ParamSpec] = &[
+    ParamSpec {
+        key: "mass.front_weight_fraction",
+        unit: "fraction",
+        min: 0.3,
+        max: 0.7,
+        step: 0.01,
+        modelled: true,
+        description: "static front weight share (ballast position)",
+    },
+    ParamSpec {
+        key: "aero.downforce_area_m2",
+        unit: "m^2",
+        min: 0.0,
+        max: 10.0,
+        step: 0.1,
+        modelled: true,
+        description: "downforce area Cl*A (wing level)",
+    },
+    ParamSpec {
+        key: "aero.front_downforce_fraction",
+        unit: "fraction",
+        min: 0.2,
+        max: 0.8,
+        step: 0.01,
+        modelled: true,
+        description: "aero balance: front share of downforce",
+    },
+    ParamSpec {
+        key: "aero.drag_area_m2",
+        unit: "m^2",
+        min: 0.1,
+        max: 3.0,
+        step: 0.05,
+        modelled: true,
+        description: "drag area Cd*A",
+    },
+    ParamSpec {
+        key: "suspension.roll_centre_front_m",
+        unit: "m",
+        min: -0.2,
+        max: 0.4,
+        step: 0.01,
+        modelled: true,
+        description: "front roll-centre height",
+    },
+    ParamSpec {
+        key: "suspension.roll_centre_rear_m",
+        unit: "m",
+        min: -0.2,
+        max: 0.4,
+        step: 0.01,
+        modelled: true,
+        description: "rear roll-centre height",
+    },
+    ParamSpec {
+        key: "suspension.camber_gain_front_deg_per_deg",
+        unit: "deg/deg",
+        min: 0.0,
+        max: 1.0,
+        step: 0.05,
+        modelled: true,
+        description: "front camber recovered per degree of roll",
+    },
+    ParamSpec {
+        key: "suspension.camber_gain_rear_deg_per_deg",
+        unit: "deg/deg",
+        min: 0.0,
+        max: 1.0,
+        step: 0.05,
+        modelled: true,
+        description: "rear camber recovered per degree of roll",
+    },
+    ParamSpec {
+        key: "powertrain.torque_split_front",
+        unit: "fraction",
+        min: 0.0,
+        max: 1.0,
+        step: 0.05,
+        modelled: true,
+        description: "awd: front share of drive torque",
+    },
+    ParamSpec {
+        key: "powertrain.lsd_locking",
+        unit: "fraction",
+        min: 0.0,
+        max: 1.0,
+        step: 0.05,
+        modelled: true,
+        description: "limited-slip locking, 0 = open, 1 = locked",
+    },
+];
+
+/// Find the spec of a tunable key.
+pub fn param_spec(key: &str) -> Option<&'static ParamSpec> {
+    SETUP_PARAMS
+        .iter()
+        .chain(OTHER_PARAMS.iter())
+        .find(|p| p.key == key)
+}
+
+/// The raw TOML document of a car with its overrides applied, not yet
+/// validated. Setup files and `--set` edit this; [`CarSpec::build`] turns it
+/// into a [`Car`] (or an error naming the file and key).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CarSpec {
+    /// The car file (path or `embedded:NAME`), named in error messages.
+    pub file: String,
+    pub doc: toml::Table,
+}
+
+fn parse_toml(file: &str, text: &str) -> Result<toml::Table, InputError> {
+    text.parse::<toml::Table>().map_err(|e| {
+        let place = match e.span() {
+            Some(span) => {
+                let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+                format!("line {line}")
+            }
+            None => "TOML".to_string(),
+        };
+        InputError::new(file, place, e.message().to_string())
+    })
+}
+
+/// Parse the right-hand side of `--set key=value` as a TOML value; a bare
+/// word that is not a number, boolean or array is taken as a string, so
+/// `--set powertrain.differential=locked` works without quotes.
+pub fn parse_value(text: &str) -> toml::Value {
+    let t = text.trim();
+    match format!("v = {t}").parse::<toml::Table>() {
+        Ok(mut table) => table
+            .remove("v")
+            .unwrap_or(toml::Value::String(t.to_string())),
+        Err(_) => toml::Value::String(t.to_string()),
+    }
+}
+
+impl CarSpec {
+    pub fn from_str(file: &str, text: &str) -> Result<CarSpec, InputError> {
+        Ok(CarSpec {
+            file: file.to_string(),
+            doc: parse_toml(file, text)?,
+        })
+    }
+
+    /// The embedded car of that file name (`gt3.toml`, ...).
+    pub fn embedded(name: &str) -> Option<CarSpec> {
+        EMBEDDED_CARS
+            .iter()
+            .find(|(n, _)| *n == name || n.trim_end_matches(".toml") == name)
+            .map(|(n, text)| {
+                CarSpec::from_str(&format!("embedded:{n}"), text).expect("embedded car parses")
+            })
+    }
+
+    /// The default car (embedded).
+    pub fn default_car() -> CarSpec {
+        CarSpec::embedded(EMBEDDED_CARS[0].0).expect("default car exists")
+    }
+
+    /// Apply a setup file: every table in it overrides the car's keys (the
+    /// `[setup]` table is the usual content). Keys are checked when the car
+    /// is built.
+    pub fn apply_setup_text(&mut self, file: &str, text: &str) -> Result<(), InputError> {
+        let overrides = parse_toml(file, text)?;
+        if overrides.is_empty() {
+            return Err(InputError::new(
+                file,
+                "TOML",
+                "a setup file needs a [setup] table",
+            ));
+        }
+        merge(&mut self.doc, &overrides, file, "")
+    }
+
+    /// Set one dotted key (`setup.arb_front_nm_per_deg`) to a value.
+    pub fn set(&mut self, key: &str, value: toml::Value) -> Result<(), InputError> {
+        let parts: Vec<&str> = key.split('.').collect();
+        if parts.iter().any(|p| p.is_empty()) {
+            return Err(InputError::new(
+                "--set",
+                format!("key `{key}`"),
+                "expected section.key=value",
+            ));
+        }
+        let mut cur = &mut self.doc;
+        for p in &parts[..parts.len() - 1] {
+            let entry = cur
+                .entry(p.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            cur = match entry {
+                toml::Value::Table(t) => t,
+                _ => {
+                    return Err(InputError::new(
+                        "--set",
+                        format!("key `{key}`"),
+                        format!("`{p}` is not a table"),
+                    ));
+                }
+            };
+        }
+        cur.insert(parts[parts.len() - 1].to_string(), value);
+        Ok(())
+    }
+
+    /// Apply `section.key=value`.
+    pub fn set_assignment(&mut self, assignment: &str) -> Result<(), InputError> {
+        let (k, v) = assignment.split_once('=').ok_or_else(|| {
+            InputError::new(
+                "--set",
+                format!("`{assignment}`"),
+                "expected section.key=value",
+            )
+        })?;
+        self.set(k.trim(), parse_value(v))
+    }
+
+    /// The current value of a dotted key, if present.
+    pub fn get(&self, key: &str) -> Option<&toml::Value> {
+        reader::lookup(&self.doc, key)
+    }
+
+    /// The current number at a dotted key, if it is one.
+    pub fn get_f64(&self, key: &str) -> Option<f64> {
+        self.get(key).and_then(reader::as_number)
+    }
+
+    /// The `[setup]` table as TOML text, for saving a setup file.
+    pub fn setup_toml(&self) -> String {
+        let mut out = toml::Table::new();
+        if let Some(s) = self.doc.get("setup") {
+            out.insert("setup".to_string(), s.clone());
+        }
+        toml::to_string(&out).unwrap_or_default()
+    }
+
+    /// Validate into a [`Car`].
+    pub fn build(&self) -> Result<Car, InputError> {
+        Car::from_table(&self.file, &self.doc)
+    }
+}
+
+fn merge(
+    dst: &mut toml::Table,
+    src: &toml::Table,
+    file: &str,
+    prefix: &str,
+) -> Result<(), InputError> {
+    for (k, v) in src {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match (dst.get_mut(k), v) {
+            (Some(toml::Value::Table(d)), toml::Value::Table(s)) => merge(d, s, file, &key)?,
+            (Some(toml::Value::Table(_)), _) => {
+                return Err(InputError::new(
+                    file,
+                    format!("key `{key}`"),
+                    "expected a table",
+                ));
+            }
+            _ => {
+                dst.insert(k.clone(), v.clone());
+            }
+        }
+    }
+    Ok(())
+}
+
+fn tyre_params(r: &Reader, axle: &str) -> Result<TyreParams, InputError> {
+    let k = |name: &str| [format!("tyre.{axle}.{name}"), format!("tyre.{name}")];
+    let get = |name: &str, default: Option<f64>, range: Range| -> Result<f64, InputError> {
+        let keys = k(name);
+        r.f64_first(&[keys[0].as_str(), keys[1].as_str()], default, range)
+    };
+    let pair = |name: &str, default: Option<[f64; 2]>| -> Result<[f64; 2], InputError> {
+        for key in k(name) {
+            if let Some(v) = r.list(&key, Range::FINITE, 2)? {
+                if v.len() != 2 {
+                    return Err(r.err(
+                        &key,
+                        format!("expected [c0, c1], found {} entries", v.len()),
+                    ));
+                }
+                if v[0] <= 0.0 {
+                    return Err(r.err(&key, format!("c0 = {} must be > 0", v[0])));
+                }
+                return Ok([v[0], v[1]]);
+            }
+        }
+        default.ok_or_else(|| r.err(&k(name)[0], "missing; expected [c0, c1] with c0 > 0"))
+    };
+    let t = TyreParams {
+        radius_m: get("radius_m", None, Range::open_closed(0.1, 1.0))?,
+        nominal_load_n: get("nominal_load_n", None, Range::open_closed(0.0, 50000.0))?,
+        mu_x: get("mu_x", None, Range::open_closed(0.0, 5.0))?,
+        mu_y: get("mu_y", None, Range::open_closed(0.0, 5.0))?,
+        load_sensitivity_per_n: get(
+            "load_sensitivity_per_n",
+            Some(0.0),
+            Range::closed(-1e-3, 1e-3),
+        )?,
+        cornering_stiffness_per_rad: pair("cornering_stiffness_per_rad", None)?,
+        slip_stiffness: pair("slip_stiffness", Some([25.0, 0.0]))?,
+        shape_factor: get("shape_factor", Some(1.5), Range::open(1.0, 2.0))?,
+        shape_factor_x: get("shape_factor_x", Some(1.65), Range::open(1.0, 2.0))?,
+        curvature_factor: get("curvature_factor", Some(0.0), Range::closed(-10.0, 0.99))?,
+        ellipse_exponent: get("ellipse_exponent", Some(2.0), Range::closed(1.0, 10.0))?,
+        rolling_resistance: get("rolling_resistance", Some(0.012), Range::closed(0.0, 0.1))?,
+        optimum_camber_deg: get("optimum_camber_deg", Some(-1.5), Range::closed(-10.0, 10.0))?,
+        camber_sensitivity_per_deg2: get(
+            "camber_sensitivity_per_deg2",
+            Some(0.004),
+            Range::closed(0.0, 0.2),
+        )?,
+        camber_sensitivity_x_per_deg2: get(
+            "camber_sensitivity_x_per_deg2",
+            Some(0.002),
+            Range::closed(0.0, 0.2),
+        )?,
+        optimum_pressure_bar: get(
+            "optimum_pressure_bar",
+            Some(1.8),
+            Range::open_closed(0.0, 10.0),
+        )?,
+        pressure_sensitivity_per_bar2: get(
+            "pressure_sensitivity_per_bar2",
+            Some(0.15),
+            Range::closed(0.0, 2.0),
+        )?,
+        pressure_stiffness_per_bar: get(
+            "pressure_stiffness_per_bar",
+            Some(0.15),
+            Range::closed(-2.0, 2.0),
+        )?,
+    };
+    Ok(t)
+}
+
+impl Car {
+    /// Validate a car document. Every key is range-checked; unknown keys are
+    /// errors.
+    pub fn from_table(file: &str, doc: &toml::Table) -> Result<Car, InputError> {
+        let r = Reader::new(file, doc);
+        let name = r.string("name")?.unwrap_or_else(|| file.to_string());
+        let mass = Mass {
+            total_kg: r.f64("mass.total_kg", Range::open_closed(0.0, 100000.0))?,
+            front_weight_fraction: r.f64("mass.front_weight_fraction", Range::FRACTION_OPEN)?,
+            cg_height_m: r.f64("mass.cg_height_m", Range::open_closed(0.0, 3.0))?,
+            yaw_inertia_kg_m2: r.f64("mass.yaw_inertia_kg_m2", Range::open_closed(0.0, 1e7))?,
+        };
+        let geometry = Geometry {
+            wheelbase_m: r.f64("geometry.wheelbase_m", Range::open_closed(0.3, 10.0))?,
+            track_front_m: r.f64("geometry.track_front_m", Range::open_closed(0.2, 5.0))?,
+            track_rear_m: r.f64("geometry.track_rear_m", Range::open_closed(0.2, 5.0))?,
+            steering_ratio: r.f64("geometry.steering_ratio", Range::open_closed(0.0, 100.0))?,
+            width_m: r.f64_or("geometry.width_m", 2.0, Range::open_closed(0.2, 6.0))?,
+        };
+        let aero = Aero {
+            drag_area_m2: r.f64("aero.drag_area_m2", Range::closed(0.0, 20.0))?,
+            downforce_area_m2: r.f64_or(
+                "aero.downforce_area_m2",
+                0.0,
+                Range::closed(-5.0, 20.0),
+            )?,
+            front_downforce_fraction: r.f64_or(
+                "aero.front_downforce_fraction",
+                0.5,
+                Range::FRACTION,
+            )?,
+            air_density_kg_m3: r.f64_or(
+                "aero.air_density_kg_m3",
+                1.2,
+                Range::open_closed(0.0, 2.0),
+            )?,
+        };
+        let tyre_front = tyre_params(&r, "front")?;
+        let tyre_rear = tyre_params(&r, "rear")?;
+        let layout = match r
+            .choice("powertrain.layout", &["rwd", "fwd", "awd"], Some("rwd"))?
+            .as_str()
+        {
+            "fwd" => Layout::Fwd,
+            "awd" => Layout::Awd,
+            _ => Layout::Rwd,
+        };
+        let differential = match r
+            .choice(
+                "powertrain.differential",
+                &["open", "locked", "lsd"],
+                Some("lsd"),
+            )?
+            .as_str()
+        {
+            "open" => Differential::Open,
+            "locked" => Differential::Locked,
+            _ => Differential::Lsd,
+        };
+        let curve = r
+            .pairs(
+                "powertrain.torque_curve_rpm_nm",
+                Range::open_closed(0.0, 50000.0),
+                Range::closed(0.0, 1e5),
+                1,
+            )?
+            .ok_or_else(|| {
+                r.err(
+                    "powertrain.torque_curve_rpm_nm",
+                    "missing; expected [[rpm, Nm], ...] with at least one point",
+                )
+            })?;
+        if curve.windows(2).any(|w| w[1][0] <= w[0][0]) {
+            return Err(r.err(
+                "powertrain.torque_curve_rpm_nm",
+                "rpm values must increase strictly",
+            ));
+        }
+        if curve.iter().all(|p| p[1] <= 0.0) {
+            return Err(r.err(
+                "powertrain.torque_curve_rpm_nm",
+                "all torques are zero; the car cannot move",
+            ));
+        }
+        let gear_ratios = r
+            .list("powertrain.gear_ratios", Range::open_closed(0.0, 50.0), 1)?
+            .ok_or_else(|| {
+                r.err(
+                    "powertrain.gear_ratios",
+                    "missing; expected an array of ratios > 0",
+                )
+            })?;
+        if gear_ratios.windows(2).any(|w| w[1] >= w[0]) {
+            return Err(r.err(
+                "powertrain.gear_ratios",
+                "ratios must decrease from first gear to top gear",
+            ));
+        }
+        let shift_rpm = r.f64("powertrain.shift_rpm", Range::open_closed(0.0, 50000.0))?;
+        if shift_rpm <= curve[0][0] {
+            return Err(r.err(
+                "powertrain.shift_rpm",
+                format!(
+                    "{shift_rpm} must be above the first torque-curve rpm {}",
+                    curve[0][0]
+                ),
+            ));
+        }
+        let rotating_mass_factor = r
+            .list(
+                "powertrain.rotating_mass_factor",
+                Range::closed(0.0, 2.0),
+                1,
+            )?
+            .unwrap_or_default();
+        if !rotating_mass_factor.is_empty() && rotating_mass_factor.len() != gear_ratios.len() {
+            return Err(r.err(
+                "powertrain.rotating_mass_factor",
+                format!(
+                    "expected one factor per gear ({}), found {}",
+                    gear_ratios.len(),
+                    rotating_mass_factor.len()
+                ),
+            ));
+        }
+        let powertrain = Powertrain {
+            layout,
+            torque_split_front: r.f64_or("powertrain.torque_split_front", 0.4, Range::FRACTION)?,
+            torque_curve_rpm_nm: curve,
+            gear_ratios,
+            final_drive: r.f64("powertrain.final_drive", Range::open_closed(0.0, 50.0))?,
+            shift_rpm,
+            efficiency: r.f64_or("powertrain.efficiency", 0.9, Range::open_closed(0.0, 1.0))?,
+            differential,
+            lsd_locking: r.f64_or("powertrain.lsd_locking", 0.35, Range::FRACTION)?,
+            rotating_mass_factor,
+        };
+        let suspension = Suspension {
+            roll_centre_front_m: r.f64_or(
+                "suspension.roll_centre_front_m",
+                0.05,
+                Range::closed(-1.0, 2.0),
+            )?,
+            roll_centre_rear_m: r.f64_or(
+                "suspension.roll_centre_rear_m",
+                0.08,
+                Range::closed(-1.0, 2.0),
+            )?,
+            motion_ratio_front: r.f64_or(
+                "suspension.motion_ratio_front",
+                1.0,
+                Range::open_closed(0.0, 5.0),
+            )?,
+            motion_ratio_rear: r.f64_or(
+                "suspension.motion_ratio_rear",
+                1.0,
+                Range::open_closed(0.0, 5.0),
+            )?,
+            camber_gain_front_deg_per_deg: r.f64_or(
+                "suspension.camber_gain_front_deg_per_deg",
+                0.5,
+                Range::FRACTION,
+            )?,
+            camber_gain_rear_deg_per_deg: r.f64_or(
+                "suspension.camber_gain_rear_deg_per_deg",
+                0.5,
+                Range::FRACTION,
+            )?,
+        };
+        let setup_key = |p: &str| -> Result<f64, InputError> {
+            let spec = param_spec(p).expect("setup key has a spec");
+            r.f64(p, Range::closed(spec.min, spec.max))
+        };
+        let setup_opt = |p: &str, d: f64| -> Result<f64, InputError> {
+            let spec = param_spec(p).expect("setup key has a spec");
+            r.f64_or(p, d, Range::closed(spec.min, spec.max))
+        };
+        let bias_spec = param_spec("setup.brake_bias_front").expect("spec");
+        let setup = Setup {
+            spring_front_n_per_mm: setup_key("setup.spring_front_n_per_mm")?,
+            spring_rear_n_per_mm: setup_key("setup.spring_rear_n_per_mm")?,
+            arb_front_nm_per_deg: setup_opt("setup.arb_front_nm_per_deg", 0.0)?,
+            arb_rear_nm_per_deg: setup_opt("setup.arb_rear_nm_per_deg", 0.0)?,
+            brake_bias_front: r.opt_f64(
+                "setup.brake_bias_front",
+                Range::closed(bias_spec.min, bias_spec.max),
+            )?,
+            camber_front_deg: setup_opt("setup.camber_front_deg", 0.0)?,
+            camber_rear_deg: setup_opt("setup.camber_rear_deg", 0.0)?,
+            tyre_pressure_front_bar: setup_opt(
+                "setup.tyre_pressure_front_bar",
+                tyre_front.optimum_pressure_bar,
+            )?,
+            tyre_pressure_rear_bar: setup_opt(
+                "setup.tyre_pressure_rear_bar",
+                tyre_rear.optimum_pressure_bar,
+            )?,
+            toe_front_deg: setup_opt("setup.toe_front_deg", 0.0)?,
+            toe_rear_deg: setup_opt("setup.toe_rear_deg", 0.0)?,
+            castor_deg: setup_opt("setup.castor_deg", 6.0)?,
+            damper_bump_front_n_s_per_m: setup_opt("setup.damper_bump_front_n_s_per_m", 5000.0)?,
+            damper_bump_rear_n_s_per_m: setup_opt("setup.damper_bump_rear_n_s_per_m", 5000.0)?,
+            damper_rebound_front_n_s_per_m: setup_opt(
+                "setup.damper_rebound_front_n_s_per_m",
+                8000.0,
+            )?,
+            damper_rebound_rear_n_s_per_m: setup_opt(
+                "setup.damper_rebound_rear_n_s_per_m",
+                8000.0,
+            )?,
+        };
+        r.finish(&["tyre", "tyre.front", "tyre.rear"])?;
+        Ok(Car {
+            name,
+            source: file.to_string(),
+            mass,
+            geometry,
+            aero,
+            tyre_front,
+            tyre_rear,
+            powertrain,
+            suspension,
+            setup,
+        })
+    }
+
+    /// Distance CG to front axle `a = L*(1 - front_weight_fraction)` [m].
+    pub fn a_m(&self) -> f64 {
+        self.geometry.wheelbase_m * (1.0 - self.mass.front_weight_fraction)
+    }
+
+    /// Distance CG to rear axle `b = L*front_weight_fraction` [m].
+    pub fn b_m(&self) -> f64 {
+        self.geometry.wheelbase_m * self.mass.front_weight_fraction
+    }
+
+    /// Axle roll stiffness [N m/rad] from springs and anti-roll bar:
+    /// `K = k_s*MR^2 * t^2/2 + K_arb` (springs in N/m at the spring, the bar
+    /// given as roll stiffness at the axle). Milliken, RCVD eq. 16.5.
+    pub fn roll_stiffness_nm_per_rad(&self) -> (f64, f64) {
+        let deg = 180.0 / std::f64::consts::PI;
+        let s = &self.setup;
+        let sus = &self.suspension;
+        let kf = s.spring_front_n_per_mm
+            * 1000.0
+            * sus.motion_ratio_front.powi(2)
+            * self.geometry.track_front_m.powi(2)
+            / 2.0
+            + s.arb_front_nm_per_deg * deg;
+        let kr = s.spring_rear_n_per_mm
+            * 1000.0
+            * sus.motion_ratio_rear.powi(2)
+            * self.geometry.track_rear_m.powi(2)
+            / 2.0
+            + s.arb_rear_nm_per_deg * deg;
+        (kf, kr)
+    }
+}

@@ -1,0 +1,134 @@
+//! Powertrain: torque curve, gearbox, final drive and driveline losses, and
+//! the tractive force they can put to the road at a given speed.
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Layout {
+    Rwd,
+    Fwd,
+    Awd,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Differential {
+    Open,
+    Locked,
+    Lsd,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Powertrain {
+    pub layout: Layout,
+    /// Share of drive torque to the front axle (awd only; rwd = 0, fwd = 1).
+    pub torque_split_front: f64,
+    /// Engine torque against rpm, sorted by rpm.
+    pub torque_curve_rpm_nm: Vec<[f64; 2]>,
+    pub gear_ratios: Vec<f64>,
+    pub final_drive: f64,
+    pub shift_rpm: f64,
+    pub efficiency: f64,
+    pub differential: Differential,
+    /// Locking coefficient of a limited-slip differential, 0 (open) to 1 (locked).
+    pub lsd_locking: f64,
+    /// Rotating-mass factor per gear: effective mass `m*(1 + f)` when accelerating.
+    pub rotating_mass_factor: Vec<f64>,
+}
+
+/// Engine operating point chosen for a road speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveState {
+    /// 1-based gear.
+    pub gear: u8,
+    pub rpm: f64,
+    /// Tractive force at full throttle [N] at the contact patches (all driven wheels).
+    pub force_n: f64,
+    /// Rotating-mass factor of this gear.
+    pub mass_factor: f64,
+}
+
+impl Powertrain {
+    /// Engine torque [N m] at `rpm`: linear interpolation of the curve, held
+    /// flat below the first point (clutch slip from rest) and zero above the
+    /// shift rpm (rev limiter).
+    pub fn torque_nm(&self, rpm: f64) -> f64 {
+        let c = &self.torque_curve_rpm_nm;
+        if rpm > self.shift_rpm + 1e-9 {
+            return 0.0;
+        }
+        if rpm <= c[0][0] {
+            return c[0][1];
+        }
+        for w in c.windows(2) {
+            if rpm <= w[1][0] {
+                let f = (rpm - w[0][0]) / (w[1][0] - w[0][0]);
+                return w[0][1] + f * (w[1][1] - w[0][1]);
+            }
+        }
+        c[c.len() - 1][1]
+    }
+
+    /// Highest speed [m/s] the gearing allows: shift rpm in top gear.
+    pub fn max_speed_mps(&self, tyre_radius_m: f64) -> f64 {
+        let top = *self.gear_ratios.last().expect("validated non-empty");
+        self.shift_rpm * 2.0 * std::f64::consts::PI / 60.0 * tyre_radius_m
+            / (top * self.final_drive)
+    }
+
+    /// Best gear at road speed `v`: the one giving the most tractive force
+    /// `F = T(rpm)*i_g*i_f*eta/r` with `rpm = v*i_g*i_f/r * 60/(2 pi)` within
+    /// the shift rpm (an ideal driver shifting for maximum thrust).
+    pub fn drive(&self, v_mps: f64, tyre_radius_m: f64) -> DriveState {
+        let mut best = DriveState {
+            gear: self.gear_ratios.len() as u8,
+            rpm: 0.0,
+            force_n: 0.0,
+            mass_factor: 0.0,
+        };
+        let mut found = false;
+        for (i, &g) in self.gear_ratios.iter().enumerate() {
+            let ratio = g * self.final_drive;
+            let rpm = v_mps.max(0.0) * ratio / tyre_radius_m * 60.0 / (2.0 * std::f64::consts::PI);
+            if rpm > self.shift_rpm + 1e-9 {
+                continue;
+            }
+            let f = self.torque_nm(rpm) * ratio * self.efficiency / tyre_radius_m;
+            let mf = self.rotating_mass_factor.get(i).copied().unwrap_or(0.0);
+            // Compare forces net of the rotating-mass penalty.
+            if !found || f / (1.0 + mf) > best.force_n / (1.0 + best.mass_factor) {
+                best = DriveState {
+                    gear: (i + 1) as u8,
+                    rpm,
+                    force_n: f,
+                    mass_factor: mf,
+                };
+                found = true;
+            }
+        }
+        if !found {
+            // Above the top-gear limit: on the limiter, no thrust.
+            let g = *self.gear_ratios.last().expect("validated non-empty") * self.final_drive;
+            best.rpm = v_mps * g / tyre_radius_m * 60.0 / (2.0 * std::f64::consts::PI);
+            best.mass_factor = self.rotating_mass_factor.last().copied().unwrap_or(0.0);
+        }
+        best
+    }
+
+    /// Share of drive force to the front axle for the layout.
+    pub fn front_share(&self) -> f64 {
+        match self.layout {
+            Layout::Rwd => 0.0,
+            Layout::Fwd => 1.0,
+            Layout::Awd => self.torque_split_front,
+        }
+    }
+
+    /// Effective locking of the differential: 0 open, 1 locked.
+    pub fn locking(&self) -> f64 {
+        match self.differential {
+            Differential::Open => 0.0,
+            Differential::Locked => 1.0,
+            Differential::Lsd => self.lsd_locking,
+        }
+    }
+}

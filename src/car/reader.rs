@@ -1,0 +1,389 @@
+//! A small typed reader over a TOML table that records which keys were used,
+//! so that every value is range-checked with a message naming the file, the
+//! full dotted key and the allowed range, and unknown keys are reported
+//! instead of silently ignored.
+
+use crate::InputError;
+use std::cell::RefCell;
+use std::collections::BTreeSet;
+
+/// An allowed interval for a number. `min_open`/`max_open` exclude the bound.
+#[derive(Debug, Clone, Copy)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+    pub min_open: bool,
+    pub max_open: bool,
+}
+
+impl Range {
+    /// Strictly positive, finite.
+    pub const POSITIVE: Range = Range::open_closed(0.0, f64::INFINITY);
+    /// Zero or more, finite.
+    pub const NON_NEGATIVE: Range = Range::closed(0.0, f64::INFINITY);
+    /// Strictly between 0 and 1.
+    pub const FRACTION_OPEN: Range = Range::open(0.0, 1.0);
+    /// 0 to 1 inclusive.
+    pub const FRACTION: Range = Range::closed(0.0, 1.0);
+    /// Any finite number.
+    pub const FINITE: Range = Range::closed(f64::NEG_INFINITY, f64::INFINITY);
+
+    pub const fn closed(min: f64, max: f64) -> Range {
+        Range {
+            min,
+            max,
+            min_open: false,
+            max_open: false,
+        }
+    }
+    pub const fn open(min: f64, max: f64) -> Range {
+        Range {
+            min,
+            max,
+            min_open: true,
+            max_open: true,
+        }
+    }
+    pub const fn open_closed(min: f64, max: f64) -> Range {
+        Range {
+            min,
+            max,
+            min_open: true,
+            max_open: false,
+        }
+    }
+
+    pub fn contains(&self, x: f64) -> bool {
+        if !x.is_finite() {
+            return false;
+        }
+        let lo = if self.min_open {
+            x > self.min
+        } else {
+            x >= self.min
+        };
+        let hi = if self.max_open {
+            x < self.max
+        } else {
+            x <= self.max
+        };
+        lo && hi
+    }
+
+    /// Human description, for example `(0, 1)` or `> 0`.
+    pub fn describe(&self) -> String {
+        let fmt = |v: f64| {
+            if v == v.trunc() && v.abs() < 1e9 {
+                format!("{v:.1}")
+            } else {
+                format!("{v}")
+            }
+        };
+        match (self.min.is_finite(), self.max.is_finite()) {
+            (false, false) => "a finite number".to_string(),
+            (true, false) => format!(
+                "a finite number {} {}",
+                if self.min_open { ">" } else { ">=" },
+                fmt(self.min)
+            ),
+            (false, true) => format!(
+                "a finite number {} {}",
+                if self.max_open { "<" } else { "<=" },
+                fmt(self.max)
+            ),
+            (true, true) => format!(
+                "{}{}, {}{}",
+                if self.min_open { "(" } else { "[" },
+                fmt(self.min),
+                fmt(self.max),
+                if self.max_open { ")" } else { "]" }
+            ),
+        }
+    }
+}
+
+pub struct Reader<'a> {
+    pub file: &'a str,
+    root: &'a toml::Table,
+    used: RefCell<BTreeSet<String>>,
+}
+
+fn type_name(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::String(_) => "a string",
+        toml::Value::Integer(_) => "an integer",
+        toml::Value::Float(_) => "a number",
+        toml::Value::Boolean(_) => "a boolean",
+        toml::Value::Datetime(_) => "a date",
+        toml::Value::Array(_) => "an array",
+        toml::Value::Table(_) => "a table",
+    }
+}
+
+/// Look up a dotted key in a table.
+pub fn lookup<'t>(root: &'t toml::Table, key: &str) -> Option<&'t toml::Value> {
+    let mut parts = key.split('.');
+    let first = parts.next()?;
+    let mut cur = root.get(first)?;
+    for p in parts {
+        cur = cur.as_table()?.get(p)?;
+    }
+    Some(cur)
+}
+
+/// A TOML value as a number (integers are accepted for floats).
+pub fn as_number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+impl<'a> Reader<'a> {
+    pub fn new(file: &'a str, root: &'a toml::Table) -> Self {
+        Reader {
+            file,
+            root,
+            used: RefCell::new(BTreeSet::new()),
+        }
+    }
+
+    pub fn err(&self, key: &str, message: impl Into<String>) -> InputError {
+        InputError::new(self.file, format!("key `{key}`"), message)
+    }
+
+    fn get(&self, key: &str) -> Option<&'a toml::Value> {
+        let v = lookup(self.root, key);
+        if v.is_some() {
+            self.used.borrow_mut().insert(key.to_string());
+        }
+        v
+    }
+
+    pub fn has(&self, key: &str) -> bool {
+        lookup(self.root, key).is_some()
+    }
+
+    fn number(&self, key: &str, v: &toml::Value, range: Range) -> Result<f64, InputError> {
+        let x = as_number(v).ok_or_else(|| {
+            self.err(
+                key,
+                format!(
+                    "expected a number in {}, found {}",
+                    range.describe(),
+                    type_name(v)
+                ),
+            )
+        })?;
+        if !range.contains(x) {
+            return Err(self.err(
+                key,
+                format!("{x} is out of range; allowed: {}", range.describe()),
+            ));
+        }
+        Ok(x)
+    }
+
+    /// A required number in `range`.
+    pub fn f64(&self, key: &str, range: Range) -> Result<f64, InputError> {
+        match self.get(key) {
+            Some(v) => self.number(key, v, range),
+            None => Err(self.err(
+                key,
+                format!("missing; expected a number in {}", range.describe()),
+            )),
+        }
+    }
+
+    /// An optional number in `range`.
+    pub fn opt_f64(&self, key: &str, range: Range) -> Result<Option<f64>, InputError> {
+        match self.get(key) {
+            Some(v) => self.number(key, v, range).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// A number with a default.
+    pub fn f64_or(&self, key: &str, default: f64, range: Range) -> Result<f64, InputError> {
+        Ok(self.opt_f64(key, range)?.unwrap_or(default))
+    }
+
+    /// The first of several keys that is present (used for `tyre.front.X`
+    /// falling back to `tyre.X`).
+    pub fn f64_first(
+        &self,
+        keys: &[&str],
+        default: Option<f64>,
+        range: Range,
+    ) -> Result<f64, InputError> {
+        for k in keys {
+            if let Some(v) = self.get(k) {
+                return self.number(k, v, range);
+            }
+        }
+        match default {
+            Some(d) => Ok(d),
+            None => Err(self.err(
+                keys[0],
+                format!("missing; expected a number in {}", range.describe()),
+            )),
+        }
+    }
+
+    pub fn string(&self, key: &str) -> Result<Option<String>, InputError> {
+        match self.get(key) {
+            Some(toml::Value::String(s)) => Ok(Some(s.clone())),
+            Some(v) => Err(self.err(key, format!("expected a string, found {}", type_name(v)))),
+            None => Ok(None),
+        }
+    }
+
+    /// One of a fixed set of words.
+    pub fn choice(
+        &self,
+        key: &str,
+        allowed: &[&str],
+        default: Option<&str>,
+    ) -> Result<String, InputError> {
+        match self.string(key)? {
+            Some(s) => {
+                if allowed.contains(&s.as_str()) {
+                    Ok(s)
+                } else {
+                    Err(self.err(
+                        key,
+                        format!(
+                            "\"{s}\" is not allowed; expected one of {}",
+                            allowed.join(" | ")
+                        ),
+                    ))
+                }
+            }
+            None => default.map(|d| d.to_string()).ok_or_else(|| {
+                self.err(
+                    key,
+                    format!("missing; expected one of {}", allowed.join(" | ")),
+                )
+            }),
+        }
+    }
+
+    /// A list of numbers, each in `range`, with at least `min_len` entries.
+    pub fn list(
+        &self,
+        key: &str,
+        range: Range,
+        min_len: usize,
+    ) -> Result<Option<Vec<f64>>, InputError> {
+        let v = match self.get(key) {
+            Some(v) => v,
+            None => return Ok(None),
+        };
+        let arr = v.as_array().ok_or_else(|| {
+            self.err(
+                key,
+                format!("expected an array of numbers, found {}", type_name(v)),
+            )
+        })?;
+        if arr.len() < min_len {
+            return Err(self.err(
+                key,
+                format!("expected at least {min_len} entries, found {}", arr.len()),
+            ));
+        }
+        arr.iter()
+            .enumerate()
+            .map(|(i, e)| self.number(&format!("{key}[{i}]"), e, range))
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
+    }
+
+    /// A list of `[x, y]` pairs.
+    pub fn pairs(
+        &self,
+        key: &str,
+        rx: Range,
+        ry: Range,
+        min_len: usize,
+    ) -> Result<Option<Vec<[f64; 2]>>, InputError> {
+        let v = match self.get(key) {
+            Some(v) => v,
+            None => return Ok(None),
+        };
+        let arr = v.as_array().ok_or_else(|| {
+            self.err(
+                key,
+                format!("expected an array of [x, y] pairs, found {}", type_name(v)),
+            )
+        })?;
+        if arr.len() < min_len {
+            return Err(self.err(
+                key,
+                format!("expected at least {min_len} pairs, found {}", arr.len()),
+            ));
+        }
+        let mut out = Vec::with_capacity(arr.len());
+        for (i, e) in arr.iter().enumerate() {
+            let k = format!("{key}[{i}]");
+            let pair = e
+                .as_array()
+                .filter(|p| p.len() == 2)
+                .ok_or_else(|| self.err(&k, "expected a pair [x, y]"))?;
+            out.push([
+                self.number(&k, &pair[0], rx)?,
+                self.number(&k, &pair[1], ry)?,
+            ]);
+        }
+        Ok(Some(out))
+    }
+
+    /// Every leaf key that was present but never read is an error.
+    pub fn finish(&self, allowed_tables: &[&str]) -> Result<(), InputError> {
+        let used = self.used.borrow();
+        let mut unknown = Vec::new();
+        walk(self.root, "", &mut |key, is_table| {
+            if is_table {
+                if !allowed_tables.contains(&key)
+                    && !used.iter().any(|u| u.starts_with(&format!("{key}.")))
+                {
+                    unknown.push(key.to_string());
+                    return false;
+                }
+                return true;
+            }
+            if !used.contains(key) {
+                unknown.push(key.to_string());
+            }
+            false
+        });
+        if let Some(k) = unknown.first() {
+            return Err(InputError::new(
+                self.file,
+                format!("key `{k}`"),
+                "unknown key (see README, \"Car file keys\", for every key and its unit)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn walk(t: &toml::Table, prefix: &str, f: &mut dyn FnMut(&str, bool) -> bool) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(sub) => {
+                if f(&key, true) {
+                    walk(sub, &key, f);
+                }
+            }
+            _ => {
+                f(&key, false);
+            }
+        }
+    }
+}

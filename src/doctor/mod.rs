@@ -1,0 +1,2 @@
+//! The setup troubleshooter: from a handling complaint to ranked setup
+//! changes, each checked by the simulator.

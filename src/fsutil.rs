@@ -1,0 +1,54 @@
+//! File helpers used at the edge: reading input files and writing output
+//! files atomically without ever overwriting a user's file by surprise.
+
+use crate::Error;
+use std::io::Write;
+use std::path::Path;
+
+/// Read a whole text file, naming the file in the error.
+pub fn read_text(path: &Path) -> Result<String, Error> {
+    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+}
+
+/// Write `bytes` to `path` atomically: the data goes to a temporary file in
+/// the same directory which is then renamed over the target, so a reader (or
+/// a crash) never sees a half-written file. An existing file is only replaced
+/// when `force` is true.
+pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<(), Error> {
+    if path.exists() && !force {
+        return Err(Error::Exists {
+            path: path.display().to_string(),
+        });
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".to_string());
+    let tmp = dir.join(format!(".{}.tmp{}", file_name, std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        if !force && path.exists() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                "file appeared while writing",
+            ));
+        }
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        if e.kind() == std::io::ErrorKind::AlreadyExists {
+            return Err(Error::Exists {
+                path: path.display().to_string(),
+            });
+        }
+        return Err(Error::io(path, e));
+    }
+    Ok(())
+}

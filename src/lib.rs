@@ -1,0 +1,31 @@
+//! apex: a quasi-steady lap simulator with friction-ellipse tyre limits, a
+//! terminal trainer and a setup troubleshooter.
+//!
+//! Data flows one way:
+//!
+//! ```text
+//!   track (geometry, import, racing line) ─┐
+//!                                          ├─> vehicle (loads, balance, g-g-V) ─> sim (solver, Lap)
+//!   car (parameters, setup, tyre, engine) ─┘                                          │
+//!                                                  tui, doctor, report  <── read a Lap ┘
+//! ```
+//!
+//! The physics core (`car`, `track`, `vehicle`, `sim`) does no I/O beyond
+//! parsing text handed to it and never prints; files are read at the edge
+//! (`cli`) and turned into validated types.
+
+pub mod car;
+pub mod cli;
+pub mod doctor;
+pub mod error;
+pub mod fsutil;
+pub mod report;
+pub mod sim;
+pub mod track;
+pub mod tui;
+pub mod vehicle;
+
+pub use error::{Error, InputError};
+
+/// Standard gravity [m/s^2].
+pub const G_MPS2: f64 = 9.80665;

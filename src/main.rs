@@ -1,0 +1,171 @@
+//! The `apex` binary: parses arguments and calls the library.
+
+use apex::cli::{self, CarArgs};
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "apex", version, about = "Quasi-steady lap simulator and race-car setup trainer", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Args, Clone, Default)]
+struct CarOpts {
+    /// Car file (TOML); default: the embedded Generic GT3
+    #[arg(long, value_name = "FILE")]
+    car: Option<PathBuf>,
+    /// Setup file(s) (TOML with a [setup] table), applied in order
+    #[arg(long, value_name = "FILE")]
+    setup: Vec<PathBuf>,
+    /// Override any car key: --set section.key=value (repeatable)
+    #[arg(long, value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+impl CarOpts {
+    fn to_args(&self) -> CarArgs {
+        CarArgs {
+            car: self.car.clone(),
+            setup: self.setup.clone(),
+            set: self.set.clone(),
+        }
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate one lap and print a summary (or JSON)
+    Sim {
+        #[command(flatten)]
+        car: CarOpts,
+        /// Track file (apex TOML, TUM centreline or racing-line CSV, OpenLAP CSV); default: the embedded circuit
+        #[arg(long, value_name = "FILE")]
+        track: Option<PathBuf>,
+        /// Station spacing in metres
+        #[arg(long, value_name = "M", default_value_t = 5.0)]
+        step_m: f64,
+        /// Print one JSON object instead of the summary
+        #[arg(long)]
+        json: bool,
+        /// Also write the per-station channels to this CSV file
+        #[arg(long, value_name = "FILE")]
+        channels: Option<PathBuf>,
+        /// Overwrite the --channels file if it exists
+        #[arg(long)]
+        force: bool,
+        /// Evaluate the full model at every station instead of the g-g-V envelope (slower)
+        #[arg(long)]
+        exact: bool,
+    },
+    /// Simulate several setups and rank them by lap time
+    Score {
+        /// Car file (TOML); default: the embedded Generic GT3
+        #[arg(long, value_name = "FILE")]
+        car: Option<PathBuf>,
+        /// Track file; default: the embedded circuit
+        #[arg(long, value_name = "FILE")]
+        track: Option<PathBuf>,
+        /// Setup files to compare (repeat: --setup A.toml --setup B.toml)
+        #[arg(long, value_name = "FILE", required = true)]
+        setup: Vec<PathBuf>,
+        /// Overrides applied to every setup
+        #[arg(long, value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        #[arg(long, value_name = "M", default_value_t = 5.0)]
+        step_m: f64,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Linear steady-state (single-track) analysis at the static loads
+    Steady {
+        #[command(flatten)]
+        car: CarOpts,
+        /// Speed for the yaw natural frequency and damping
+        #[arg(long, value_name = "KPH", default_value_t = 100.0)]
+        speed_kph: f64,
+        /// Lateral acceleration for the steer table
+        #[arg(long, value_name = "MPS2", conflicts_with = "radius_m")]
+        lat_accel_mps2: Option<f64>,
+        /// Corner radius for the steer table
+        #[arg(long, value_name = "M")]
+        radius_m: Option<f64>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn run(cli: Cli) -> Result<(), apex::Error> {
+    match cli.command {
+        None => {
+            println!("{}", cli::sim(&cli::SimCommand::default())?);
+            Ok(())
+        }
+        Some(Command::Sim {
+            car,
+            track,
+            step_m,
+            json,
+            channels,
+            force,
+            exact,
+        }) => {
+            let out = cli::sim(&cli::SimCommand {
+                car: car.to_args(),
+                track,
+                step_m,
+                json,
+                channels,
+                force,
+                exact,
+            })?;
+            println!("{out}");
+            Ok(())
+        }
+        Some(Command::Score {
+            car,
+            track,
+            setup,
+            set,
+            step_m,
+            json,
+        }) => {
+            let out = cli::score(&cli::ScoreCommand {
+                car,
+                track,
+                setups: setup,
+                set,
+                step_m,
+                json,
+            })?;
+            println!("{out}");
+            Ok(())
+        }
+        Some(Command::Steady {
+            car,
+            speed_kph,
+            lat_accel_mps2,
+            radius_m,
+            json,
+        }) => {
+            let out = cli::steady(&cli::SteadyCommand {
+                car: car.to_args(),
+                speed_kph,
+                lat_accel_mps2,
+                radius_m,
+                json,
+            })?;
+            println!("{out}");
+            Ok(())
+        }
+    }
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        eprintln!("apex: error: {e}");
+        std::process::exit(e.exit_code());
+    }
+}

@@ -1,0 +1,397 @@
+//! The [`Lap`]: per-station channels of one lap, simulated or (later)
+//! recorded, with its corners and sectors. Everything downstream (TUI,
+//! troubleshooter, reports, replays) reads only this.
+
+use serde::Serialize;
+
+/// Which constraint set the speed at a station.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Limit {
+    /// Front axle saturated (cornering or, for fwd/awd, traction): understeer at the limit.
+    Front,
+    /// Rear axle saturated (cornering or traction): oversteer at the limit.
+    Rear,
+    /// Engine power (full throttle, tyres not saturated).
+    Power,
+    /// Braking, front axle saturates first.
+    BrakingFront,
+    /// Braking, rear axle saturates first.
+    BrakingRear,
+    /// Gearing or drag: the car cannot go faster.
+    TopSpeed,
+    /// Not at a limit (recorded laps, part throttle).
+    None,
+}
+
+impl Limit {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Limit::Front => "front",
+            Limit::Rear => "rear",
+            Limit::Power => "power",
+            Limit::BrakingFront => "braking-front",
+            Limit::BrakingRear => "braking-rear",
+            Limit::TopSpeed => "top-speed",
+            Limit::None => "none",
+        }
+    }
+}
+
+/// Where a lap came from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum LapSource {
+    Simulated,
+    Recorded { file: String },
+}
+
+/// One station of a lap. Units are in the names; angles in degrees for
+/// display, slip angles positive in the direction of the turn.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Sample {
+    pub s_m: f64,
+    pub t_s: f64,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub curvature_per_m: f64,
+    pub v_mps: f64,
+    /// Longitudinal acceleration [m/s^2], positive = speeding up.
+    pub ax_mps2: f64,
+    /// Lateral acceleration [m/s^2], positive = to the left.
+    pub ay_mps2: f64,
+    /// 0..1.
+    pub throttle: f64,
+    /// 0..1 (share of the braking the tyres can give at this point).
+    pub brake: f64,
+    pub gear: u8,
+    pub rpm: f64,
+    pub alpha_f_deg: f64,
+    pub alpha_r_deg: f64,
+    pub steer_road_deg: f64,
+    pub steer_wheel_deg: f64,
+    /// Wheel loads [N]: front-left, front-right, rear-left, rear-right.
+    pub load_n: [f64; 4],
+    pub limit: Limit,
+    /// Friction-ellipse utilisation of the front/rear axle (1 = at the limit).
+    pub util_front: f64,
+    pub util_rear: f64,
+}
+
+impl Sample {
+    /// Balance `alpha_f - alpha_r` [deg]: positive = understeer.
+    pub fn balance_deg(&self) -> f64 {
+        self.alpha_f_deg.abs() - self.alpha_r_deg.abs()
+    }
+}
+
+/// Balance per corner phase [deg], positive = understeer.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PhaseBalance {
+    pub entry: f64,
+    pub mid: f64,
+    pub exit: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    Left,
+    Right,
+}
+
+/// A corner found from curvature: indices into `Lap::samples`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Corner {
+    /// 1-based corner number in lap order.
+    pub number: usize,
+    pub direction: Direction,
+    pub start_idx: usize,
+    pub apex_idx: usize,
+    pub end_idx: usize,
+    /// Mid-corner phase: `[mid_start_idx, mid_end_idx]`; entry before it, exit after.
+    pub mid_start_idx: usize,
+    pub mid_end_idx: usize,
+    pub start_m: f64,
+    pub apex_m: f64,
+    pub end_m: f64,
+    pub min_radius_m: f64,
+    pub min_speed_mps: f64,
+    /// The limit active at the apex.
+    pub limit: Limit,
+    pub balance_deg: PhaseBalance,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Lap {
+    pub source: LapSource,
+    pub car_name: String,
+    pub track_name: String,
+    pub closed: bool,
+    pub distance_m: f64,
+    pub lap_time_s: f64,
+    pub samples: Vec<Sample>,
+    pub corners: Vec<Corner>,
+    /// Sector boundaries (start of sectors 2..) [m].
+    pub sector_bounds_m: Vec<f64>,
+    /// Time in each sector [s].
+    pub sectors_s: Vec<f64>,
+    /// Wall time of the solver alone [ms].
+    pub solve_time_ms: f64,
+}
+
+/// Curvature above which a station belongs to a corner [1/m] (radius below 250 m).
+pub const CORNER_CURVATURE_PER_M: f64 = 1.0 / 250.0;
+
+impl Lap {
+    pub fn top_speed_mps(&self) -> f64 {
+        self.samples.iter().map(|s| s.v_mps).fold(0.0, f64::max)
+    }
+
+    pub fn min_speed_mps(&self) -> f64 {
+        self.samples
+            .iter()
+            .map(|s| s.v_mps)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    pub fn max_lateral_g(&self) -> f64 {
+        self.samples
+            .iter()
+            .map(|s| s.ay_mps2.abs())
+            .fold(0.0, f64::max)
+            / crate::G_MPS2
+    }
+
+    pub fn max_braking_g(&self) -> f64 {
+        self.samples
+            .iter()
+            .map(|s| (-s.ax_mps2).max(0.0))
+            .fold(0.0, f64::max)
+            / crate::G_MPS2
+    }
+
+    /// Balance per phase averaged over all corners (weighted by the
+    /// stations in each phase).
+    pub fn balance_deg(&self) -> PhaseBalance {
+        let mut sums = [0.0f64; 3];
+        let mut counts = [0usize; 3];
+        for c in &self.corners {
+            for (phase, range) in self.phase_ranges(c).into_iter().enumerate() {
+                for i in range {
+                    sums[phase] += self.samples[i].balance_deg();
+                    counts[phase] += 1;
+                }
+            }
+        }
+        let avg = |p: usize| {
+            if counts[p] > 0 {
+                sums[p] / counts[p] as f64
+            } else {
+                0.0
+            }
+        };
+        PhaseBalance {
+            entry: avg(0),
+            mid: avg(1),
+            exit: avg(2),
+        }
+    }
+
+    /// Index ranges of the entry, mid and exit phases of a corner.
+    pub fn phase_ranges(&self, c: &Corner) -> [std::ops::Range<usize>; 3] {
+        [
+            c.start_idx..c.mid_start_idx,
+            c.mid_start_idx..c.mid_end_idx + 1,
+            c.mid_end_idx + 1..c.end_idx + 1,
+        ]
+    }
+
+    /// Index of the station at or just before distance `s` (wrapping on a
+    /// closed lap).
+    pub fn index_at_distance(&self, s_m: f64) -> usize {
+        let s = if self.closed && self.distance_m > 0.0 {
+            s_m.rem_euclid(self.distance_m)
+        } else {
+            s_m
+        };
+        match self
+            .samples
+            .binary_search_by(|p| p.s_m.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less))
+        {
+            Ok(i) => i,
+            Err(0) => 0,
+            Err(i) => (i - 1).min(self.samples.len().saturating_sub(1)),
+        }
+    }
+
+    /// Index of the station at or just before lap time `t`.
+    pub fn index_at_time(&self, t_s: f64) -> usize {
+        match self
+            .samples
+            .binary_search_by(|p| p.t_s.partial_cmp(&t_s).unwrap_or(std::cmp::Ordering::Less))
+        {
+            Ok(i) => i,
+            Err(0) => 0,
+            Err(i) => (i - 1).min(self.samples.len().saturating_sub(1)),
+        }
+    }
+
+    /// Find the corners from curvature and fill in their phases, apex speed,
+    /// limit and balance. Called by the solver (and by importers of recorded
+    /// laps) once the samples are complete.
+    ///
+    /// A corner is a run of stations with `|kappa| > 1/250 m` of one sign;
+    /// runs closer than 20 m merge. The apex is the slowest station; the
+    /// mid phase is the part around the apex within 2 % of the minimum speed
+    /// or within 20 % of the corner length, whichever is longer; entry
+    /// before, exit after.
+    pub fn detect_corners(&mut self) {
+        let n = self.samples.len();
+        self.corners.clear();
+        if n < 3 {
+            return;
+        }
+        let sign = |k: f64| {
+            if k > CORNER_CURVATURE_PER_M {
+                1
+            } else if k < -CORNER_CURVATURE_PER_M {
+                -1
+            } else {
+                0
+            }
+        };
+        let mut runs: Vec<(usize, usize, i32)> = Vec::new();
+        let mut i = 0;
+        while i < n {
+            let sg = sign(self.samples[i].curvature_per_m);
+            if sg == 0 {
+                i += 1;
+                continue;
+            }
+            let start = i;
+            while i + 1 < n && sign(self.samples[i + 1].curvature_per_m) == sg {
+                i += 1;
+            }
+            runs.push((start, i, sg));
+            i += 1;
+        }
+        // Merge runs of the same direction separated by less than 20 m.
+        let mut merged: Vec<(usize, usize, i32)> = Vec::new();
+        for r in runs {
+            if let Some(last) = merged.last_mut() {
+                if last.2 == r.2 && self.samples[r.0].s_m - self.samples[last.1].s_m < 20.0 {
+                    last.1 = r.1;
+                    continue;
+                }
+            }
+            merged.push(r);
+        }
+        // Drop tiny kinks (less than 10 m long or turning less than 10 degrees).
+        merged.retain(|&(a, b, _)| {
+            let len = self.samples[b].s_m - self.samples[a].s_m;
+            let turn: f64 = self.samples[a..=b]
+                .windows(2)
+                .map(|w| {
+                    0.5 * (w[0].curvature_per_m + w[1].curvature_per_m) * (w[1].s_m - w[0].s_m)
+                })
+                .sum::<f64>()
+                .abs();
+            len >= 10.0 && turn.to_degrees() >= 10.0
+        });
+        for (number, (a, b, sg)) in merged.into_iter().enumerate() {
+            let apex = (a..=b)
+                .min_by(|&x, &y| {
+                    self.samples[x]
+                        .v_mps
+                        .partial_cmp(&self.samples[y].v_mps)
+                        .unwrap_or(std::cmp::Ordering::Equal)
+                })
+                .unwrap_or(a);
+            let vmin = self.samples[apex].v_mps;
+            let len = b - a + 1;
+            let half = ((len as f64 * 0.1).round() as usize).max(0);
+            let mut ms = apex.saturating_sub(half).max(a);
+            let mut me = (apex + half).min(b);
+            while ms > a && self.samples[ms - 1].v_mps <= vmin * 1.02 {
+                ms -= 1;
+            }
+            while me < b && self.samples[me + 1].v_mps <= vmin * 1.02 {
+                me += 1;
+            }
+            let min_radius = (a..=b)
+                .map(|k| 1.0 / self.samples[k].curvature_per_m.abs().max(1e-9))
+                .fold(f64::INFINITY, f64::min);
+            let mut corner = Corner {
+                number: number + 1,
+                direction: if sg > 0 {
+                    Direction::Left
+                } else {
+                    Direction::Right
+                },
+                start_idx: a,
+                apex_idx: apex,
+                end_idx: b,
+                mid_start_idx: ms,
+                mid_end_idx: me,
+                start_m: self.samples[a].s_m,
+                apex_m: self.samples[apex].s_m,
+                end_m: self.samples[b].s_m,
+                min_radius_m: min_radius,
+                min_speed_mps: vmin,
+                limit: self.samples[apex].limit,
+                balance_deg: PhaseBalance::default(),
+            };
+            let ranges = self.phase_ranges(&corner);
+            let avg = |r: std::ops::Range<usize>, fallback: f64| {
+                if r.is_empty() {
+                    fallback
+                } else {
+                    let len = r.len() as f64;
+                    r.map(|k| self.samples[k].balance_deg()).sum::<f64>() / len
+                }
+            };
+            let mid = avg(ranges[1].clone(), self.samples[apex].balance_deg());
+            corner.balance_deg = PhaseBalance {
+                entry: avg(ranges[0].clone(), mid),
+                mid,
+                exit: avg(ranges[2].clone(), mid),
+            };
+            self.corners.push(corner);
+        }
+    }
+
+    /// Sector times from the sample times and `sector_bounds_m`.
+    pub fn compute_sectors(&mut self) {
+        let mut bounds = vec![0.0];
+        bounds.extend(
+            self.sector_bounds_m
+                .iter()
+                .copied()
+                .filter(|&b| b > 0.0 && b < self.distance_m),
+        );
+        let times: Vec<f64> = bounds
+            .iter()
+            .map(|&b| {
+                let i = self.index_at_distance(b);
+                let s0 = &self.samples[i];
+                match self.samples.get(i + 1) {
+                    Some(s1) if s1.s_m > s0.s_m => {
+                        s0.t_s + (b - s0.s_m) / (s1.s_m - s0.s_m) * (s1.t_s - s0.t_s)
+                    }
+                    _ => s0.t_s,
+                }
+            })
+            .collect();
+        let mut out = Vec::with_capacity(times.len());
+        for k in 0..times.len() {
+            let end = if k + 1 < times.len() {
+                times[k + 1]
+            } else {
+                self.lap_time_s
+            };
+            out.push(end - times[k]);
+        }
+        self.sectors_s = out;
+    }
+}

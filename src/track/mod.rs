@@ -1,0 +1,252 @@
+//! Tracks: the driven line as stations with curvature, elevation, banking
+//! and widths.
+//!
+//! Every source (apex's own TOML segments, TUM centreline and racing-line
+//! CSVs, OpenLAP logged data) ends up as one [`Track`]; the solver only sees
+//! stations.
+
+use serde::Serialize;
+
+/// One point of the driven line.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Station {
+    /// Distance along the driven line from the start/finish line [m].
+    pub s_m: f64,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub heading_rad: f64,
+    /// Signed curvature of the driven line [1/m], positive = left turn.
+    pub curvature_per_m: f64,
+    /// Road gradient dz/ds (rise over run), positive = uphill.
+    pub grade: f64,
+    /// Banking angle [rad], positive = banked to help a left turn (the road
+    /// rises to the right).
+    pub banking_rad: f64,
+    /// Elevation [m].
+    pub z_m: f64,
+    /// Usable width to the left/right of the driven line [m] (0 when unknown).
+    pub width_left_m: f64,
+    pub width_right_m: f64,
+    /// Grip scale of the surface (1 = the tyre's own friction).
+    pub grip_factor: f64,
+}
+
+impl Station {
+    pub fn new(s_m: f64, curvature_per_m: f64) -> Station {
+        Station {
+            s_m,
+            x_m: 0.0,
+            y_m: 0.0,
+            heading_rad: 0.0,
+            curvature_per_m,
+            grade: 0.0,
+            banking_rad: 0.0,
+            z_m: 0.0,
+            width_left_m: 0.0,
+            width_right_m: 0.0,
+            grip_factor: 1.0,
+        }
+    }
+}
+
+/// A track: stations along the driven line. For a closed circuit the line
+/// runs from `s = 0` to `length_m`, the last station lies before `length_m`
+/// and the lap wraps to the first; for an open course the last station is at
+/// `length_m`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Track {
+    pub name: String,
+    /// The file it was read from (or `embedded:NAME`).
+    pub source: String,
+    pub closed: bool,
+    pub length_m: f64,
+    pub stations: Vec<Station>,
+    /// Distances at which sectors 2, 3, ... start [m]; empty = one sector.
+    pub sectors_m: Vec<f64>,
+    /// Speed at the start of an open course [m/s] (0 = from rest).
+    pub start_speed_mps: f64,
+    /// Length of the computed racing line when the track came from a
+    /// centreline import; `None` otherwise.
+    pub raceline_length_m: Option<f64>,
+    /// Length of the source centreline for a centreline import.
+    pub centreline_length_m: Option<f64>,
+}
+
+impl Track {
+    /// Build a track from a curvature profile sampled every `ds_m` metres,
+    /// integrating heading and position (`psi' = kappa`, `x' = cos psi`,
+    /// `y' = sin psi`, midpoint rule). `closed` tracks wrap: `curvatures[i]`
+    /// is at `s = i*ds` and the lap is `n*ds` long.
+    pub fn from_curvature(name: &str, closed: bool, ds_m: f64, curvatures: &[f64]) -> Track {
+        let n = curvatures.len();
+        let mut stations = Vec::with_capacity(n);
+        let (mut x, mut y, mut psi) = (0.0f64, 0.0f64, 0.0f64);
+        for (i, &k) in curvatures.iter().enumerate() {
+            let mut st = Station::new(i as f64 * ds_m, k);
+            st.x_m = x;
+            st.y_m = y;
+            st.heading_rad = psi;
+            stations.push(st);
+            let k_next = if i + 1 < n { curvatures[i + 1] } else { k };
+            let dpsi = 0.5 * (k + k_next) * ds_m;
+            let mid = psi + 0.5 * dpsi;
+            x += ds_m * mid.cos();
+            y += ds_m * mid.sin();
+            psi += dpsi;
+        }
+        let length_m = if closed {
+            n as f64 * ds_m
+        } else {
+            (n.saturating_sub(1)) as f64 * ds_m
+        };
+        Track {
+            name: name.to_string(),
+            source: format!("generated:{name}"),
+            closed,
+            length_m,
+            stations,
+            sectors_m: Vec::new(),
+            start_speed_mps: 0.0,
+            raceline_length_m: None,
+            centreline_length_m: None,
+        }
+    }
+
+    /// A closed circle of radius `r` (a skidpad), counter-clockwise.
+    pub fn circle(radius_m: f64, ds_m: f64) -> Track {
+        let n = ((2.0 * std::f64::consts::PI * radius_m / ds_m).round() as usize).max(8);
+        let ds = 2.0 * std::f64::consts::PI * radius_m / n as f64;
+        Track::from_curvature("circle", true, ds, &vec![1.0 / radius_m; n])
+    }
+
+    /// An open straight of `length_m`.
+    pub fn straight(length_m: f64, ds_m: f64) -> Track {
+        let n = ((length_m / ds_m).round() as usize).max(1);
+        Track::from_curvature("straight", false, length_m / n as f64, &vec![0.0; n + 1])
+    }
+
+    /// Stations resampled every `step_m` metres (at most; the step is
+    /// adjusted so the stations divide the length evenly). Values are
+    /// interpolated linearly between the source stations, which are already
+    /// smooth (spline-fitted) where the source needs it.
+    pub fn resampled(&self, step_m: f64) -> Track {
+        let src = &self.stations;
+        if src.len() < 2 || step_m <= 0.0 || !step_m.is_finite() {
+            return self.clone();
+        }
+        let segments =
+            ((self.length_m / step_m).ceil() as usize).max(if self.closed { 3 } else { 1 });
+        let ds = self.length_m / segments as f64;
+        let count = if self.closed { segments } else { segments + 1 };
+        let mut out = Vec::with_capacity(count);
+        let mut j = 0usize;
+        for i in 0..count {
+            let s = (i as f64 * ds).min(self.length_m);
+            while j + 1 < src.len() && src[j + 1].s_m <= s {
+                j += 1;
+            }
+            let a = &src[j];
+            let (b, sb) = if j + 1 < src.len() {
+                (&src[j + 1], src[j + 1].s_m)
+            } else if self.closed {
+                (&src[0], self.length_m)
+            } else {
+                (a, a.s_m)
+            };
+            let f = if sb > a.s_m {
+                ((s - a.s_m) / (sb - a.s_m)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let lerp = |u: f64, v: f64| u + f * (v - u);
+            let mut dh = b.heading_rad - a.heading_rad;
+            while dh > std::f64::consts::PI {
+                dh -= 2.0 * std::f64::consts::PI;
+            }
+            while dh < -std::f64::consts::PI {
+                dh += 2.0 * std::f64::consts::PI;
+            }
+            out.push(Station {
+                s_m: s,
+                x_m: lerp(a.x_m, b.x_m),
+                y_m: lerp(a.y_m, b.y_m),
+                heading_rad: a.heading_rad + f * dh,
+                curvature_per_m: lerp(a.curvature_per_m, b.curvature_per_m),
+                grade: lerp(a.grade, b.grade),
+                banking_rad: lerp(a.banking_rad, b.banking_rad),
+                z_m: lerp(a.z_m, b.z_m),
+                width_left_m: lerp(a.width_left_m, b.width_left_m),
+                width_right_m: lerp(a.width_right_m, b.width_right_m),
+                grip_factor: lerp(a.grip_factor, b.grip_factor),
+            });
+        }
+        Track {
+            stations: out,
+            ..self.clone()
+        }
+    }
+}
+
+/// How curvature is derived from OpenLAP logged data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CurvatureSource {
+    /// `kappa = yaw_rate / speed` (default).
+    #[default]
+    YawRate,
+    /// `kappa = lateral_acceleration / speed^2`.
+    LateralAccel,
+}
+
+/// Options for reading a track file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadOptions {
+    /// Overall car width used to keep a computed racing line inside the limits [m].
+    pub vehicle_width_m: f64,
+    pub curvature_source: CurvatureSource,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            vehicle_width_m: 2.0,
+            curvature_source: CurvatureSource::YawRate,
+        }
+    }
+}
+
+/// Read a track file of any supported kind (detected from extension and header).
+/// PLACEHOLDER until the track importers land: reads nothing.
+pub fn load(path: &std::path::Path, _opts: &LoadOptions) -> Result<Track, crate::Error> {
+    Err(crate::InputError::new(
+        path.display().to_string(),
+        "file",
+        "track import not implemented yet",
+    )
+    .into())
+}
+
+/// The embedded default track. PLACEHOLDER: a generated 3.2 km circuit.
+pub fn default_track() -> Track {
+    let ds = 5.0;
+    let mut k = Vec::new();
+    let mut push = |len: f64, kappa: f64| {
+        for _ in 0..(len / ds).round() as usize {
+            k.push(kappa);
+        }
+    };
+    let pi = std::f64::consts::PI;
+    push(800.0, 0.0);
+    push(pi * 15.0, 1.0 / 15.0); // hairpin 180 deg R15
+    push(600.0, 0.0);
+    push(pi / 2.0 * 120.0, 1.0 / 120.0); // fast sweeper 90 deg R120
+    push(300.0, 0.0);
+    push(pi / 4.0 * 25.0, -1.0 / 25.0); // chicane
+    push(pi / 4.0 * 25.0, 1.0 / 25.0);
+    push(500.0, 0.0);
+    push(pi / 2.0 * 40.0, 1.0 / 40.0);
+    push(200.0, 0.0);
+    push(pi / 2.0 * 60.0, 1.0 / 60.0);
+    let mut t = Track::from_curvature("placeholder circuit", true, ds, &k);
+    t.source = "embedded:placeholder".into();
+    t
+}

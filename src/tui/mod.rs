@@ -1,0 +1,1 @@
+//! The terminal trainer (ratatui + crossterm).
