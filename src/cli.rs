@@ -72,18 +72,42 @@ fn embedded_car_names() -> String {
 }
 
 /// Read a track file, or the embedded default when `None`; the car's width
-/// bounds a computed racing line.
+/// bounds a computed racing line. `embedded:NAME` (or a bare shipped name
+/// like `club` that is not a file) gives an embedded track.
 pub fn load_track(path: Option<&Path>, car: &Car) -> Result<Track, Error> {
-    match path {
-        None => Ok(track::default_track()),
-        Some(p) => track::load(
-            p,
-            &LoadOptions {
-                vehicle_width_m: car.geometry.width_m,
-                ..LoadOptions::default()
-            },
-        ),
+    let Some(p) = path else {
+        return Ok(track::default_track());
+    };
+    let text_path = p.display().to_string();
+    if let Some(name) = text_path.strip_prefix("embedded:") {
+        return track::embedded(name).ok_or_else(|| {
+            crate::InputError::new(
+                &text_path,
+                "track",
+                format!(
+                    "no embedded track `{name}`; shipped: {}",
+                    track::EMBEDDED_TRACKS
+                        .iter()
+                        .map(|(n, _)| n.trim_end_matches(".toml"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+            .into()
+        });
     }
+    if !p.exists() {
+        if let Some(t) = track::embedded(&text_path) {
+            return Ok(t);
+        }
+    }
+    track::load(
+        p,
+        &LoadOptions {
+            vehicle_width_m: car.geometry.width_m,
+            ..LoadOptions::default()
+        },
+    )
 }
 
 /// `apex sim`.

@@ -94,6 +94,40 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Track tools: summary and export of any track file
+    Track {
+        #[command(subcommand)]
+        command: TrackCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum TrackCommand {
+    /// Name, length, corners, tightest radius, sectors and (for a centreline) the racing line
+    Info {
+        /// Track file (apex TOML, TUM centreline or racing-line CSV, OpenLAP CSV) or a shipped name (club, skidpad, acceleration, autocross)
+        file: PathBuf,
+        /// Car file whose width bounds the racing line; default: the embedded car
+        #[arg(long, value_name = "FILE")]
+        car: Option<PathBuf>,
+        /// Print one JSON object
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write the driven line as CSV (`# x_m,y_m`, with widths where known)
+    Export {
+        /// Track file or shipped name
+        file: PathBuf,
+        /// Output CSV file
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+        /// Overwrite the output file if it exists
+        #[arg(long)]
+        force: bool,
+        /// Car file whose width bounds the racing line; default: the embedded car
+        #[arg(long, value_name = "FILE")]
+        car: Option<PathBuf>,
+    },
 }
 
 fn run(cli: Cli) -> Result<(), apex::Error> {
@@ -156,6 +190,21 @@ fn run(cli: Cli) -> Result<(), apex::Error> {
                 radius_m,
                 json,
             })?;
+            println!("{out}");
+            Ok(())
+        }
+        Some(Command::Track { command }) => {
+            let out = match command {
+                TrackCommand::Info { file, car, json } => {
+                    apex::track::cmd::info(&file, car.as_deref(), json)?
+                }
+                TrackCommand::Export {
+                    file,
+                    out,
+                    force,
+                    car,
+                } => apex::track::cmd::export(&file, &out, force, car.as_deref())?,
+            };
             println!("{out}");
             Ok(())
         }

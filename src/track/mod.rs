@@ -5,6 +5,18 @@
 //! CSVs, OpenLAP logged data) ends up as one [`Track`]; the solver only sees
 //! stations.
 
+pub mod cmd;
+pub mod corners;
+pub mod geometry;
+pub mod mincurv;
+pub mod numeric;
+pub mod openlap;
+pub mod segments;
+pub mod tum;
+
+pub use corners::{CornerRun, find_corners};
+
+use crate::InputError;
 use serde::Serialize;
 
 /// One point of the driven line.
@@ -214,39 +226,99 @@ impl Default for LoadOptions {
     }
 }
 
-/// Read a track file of any supported kind (detected from extension and header).
-/// PLACEHOLDER until the track importers land: reads nothing.
-pub fn load(path: &std::path::Path, _opts: &LoadOptions) -> Result<Track, crate::Error> {
-    Err(crate::InputError::new(
-        path.display().to_string(),
-        "file",
-        "track import not implemented yet",
-    )
-    .into())
+/// The kinds of track file apex reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrackKind {
+    /// apex's own segment format (`.toml`).
+    Segments,
+    /// TUM centreline with widths (`# x_m,y_m,w_tr_right_m,w_tr_left_m`).
+    Centreline,
+    /// TUM-style racing line (`# x_m,y_m`).
+    Raceline,
+    /// OpenLAP / OpenTRACK logged-data export.
+    OpenLap,
 }
 
-/// The embedded default track. PLACEHOLDER: a generated 3.2 km circuit.
-pub fn default_track() -> Track {
-    let ds = 5.0;
-    let mut k = Vec::new();
-    let mut push = |len: f64, kappa: f64| {
-        for _ in 0..(len / ds).round() as usize {
-            k.push(kappa);
+/// Detect the kind of a track file from its extension and header.
+pub fn detect_kind(file: &str, text: &str) -> Result<TrackKind, InputError> {
+    let lower = file.to_ascii_lowercase();
+    if lower.ends_with(".toml") {
+        return Ok(TrackKind::Segments);
+    }
+    let head: Vec<&str> = text.lines().take(40).collect();
+    let first = head
+        .iter()
+        .map(|l| l.trim())
+        .find(|l| !l.is_empty())
+        .unwrap_or("");
+    let norm = |l: &str| l.to_ascii_lowercase().replace([' ', '#'], "");
+    if first.starts_with('#') {
+        let h = norm(first);
+        if h.starts_with("x_m,y_m,w_tr_right_m,w_tr_left_m") {
+            return Ok(TrackKind::Centreline);
         }
-    };
-    let pi = std::f64::consts::PI;
-    push(800.0, 0.0);
-    push(pi * 15.0, 1.0 / 15.0); // hairpin 180 deg R15
-    push(600.0, 0.0);
-    push(pi / 2.0 * 120.0, 1.0 / 120.0); // fast sweeper 90 deg R120
-    push(300.0, 0.0);
-    push(pi / 4.0 * 25.0, -1.0 / 25.0); // chicane
-    push(pi / 4.0 * 25.0, 1.0 / 25.0);
-    push(500.0, 0.0);
-    push(pi / 2.0 * 40.0, 1.0 / 40.0);
-    push(200.0, 0.0);
-    push(pi / 2.0 * 60.0, 1.0 / 60.0);
-    let mut t = Track::from_curvature("placeholder circuit", true, ds, &k);
-    t.source = "embedded:placeholder".into();
-    t
+        if h.starts_with("x_m,y_m") {
+            return Ok(TrackKind::Raceline);
+        }
+    }
+    if head
+        .iter()
+        .any(|l| norm(l).starts_with("distance,speed,yawvelocity"))
+        || first.to_ascii_lowercase().starts_with("format,opentrack")
+    {
+        return Ok(TrackKind::OpenLap);
+    }
+    if !lower.ends_with(".csv") && (first.contains('=') || first.starts_with('[')) {
+        return Ok(TrackKind::Segments);
+    }
+    Err(InputError::new(
+        file,
+        "row 1",
+        "unknown track file; expected an apex .toml track, a TUM CSV with header \
+         `# x_m,y_m,w_tr_right_m,w_tr_left_m` or `# x_m,y_m`, or an OpenLAP logged-data CSV \
+         (`Distance,Speed,Yaw Velocity,...`)",
+    ))
+}
+
+/// Parse track text of any supported kind (`file` names it in errors).
+pub fn from_text(file: &str, text: &str, opts: &LoadOptions) -> Result<Track, InputError> {
+    match detect_kind(file, text)? {
+        TrackKind::Segments => segments::parse(file, text),
+        TrackKind::Centreline => Ok(tum::import_centreline(file, text, opts)?.raceline),
+        TrackKind::Raceline => tum::import_raceline(file, text),
+        TrackKind::OpenLap => openlap::import(file, text, opts.curvature_source),
+    }
+}
+
+/// Read a track file of any supported kind (detected from extension and
+/// header): apex TOML segments, a TUM centreline (the minimum-curvature
+/// racing line is computed and driven), a racing line, or OpenLAP logged
+/// data.
+pub fn load(path: &std::path::Path, opts: &LoadOptions) -> Result<Track, crate::Error> {
+    let text = crate::fsutil::read_text(path)?;
+    Ok(from_text(&path.display().to_string(), &text, opts)?)
+}
+
+/// Tracks shipped with apex, embedded in the binary: `(file name, TOML)`.
+pub const EMBEDDED_TRACKS: &[(&str, &str)] = &[
+    ("club.toml", include_str!("../../tracks/club.toml")),
+    ("skidpad.toml", include_str!("../../tracks/skidpad.toml")),
+    ("acceleration.toml", include_str!("../../tracks/acceleration.toml")),
+    ("autocross.toml", include_str!("../../tracks/autocross.toml")),
+];
+
+/// An embedded track by name (`club` or `club.toml`).
+pub fn embedded(name: &str) -> Option<Track> {
+    EMBEDDED_TRACKS
+        .iter()
+        .find(|(n, _)| *n == name || n.trim_end_matches(".toml") == name)
+        .map(|(n, text)| {
+            let file = format!("embedded:{}", n.trim_end_matches(".toml"));
+            segments::parse(&file, text).expect("embedded track parses (checked by the tests)")
+        })
+}
+
+/// The embedded default track: the club circuit (`tracks/club.toml`).
+pub fn default_track() -> Track {
+    embedded("club").expect("the club circuit is embedded")
 }

@@ -1,0 +1,195 @@
+//! `apex track info` and `apex track export`: functions that return the text
+//! to print, so they are testable without a process.
+
+use super::{Track, find_corners, tum::MARGIN_M};
+use crate::Error;
+use crate::cli::{self, CarArgs};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// How a computed racing line uses the track width.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct WidthUse {
+    /// Mean of `|offset from the track middle| / usable half-width` over the
+    /// lap (0 = always in the middle, 1 = always at a usable edge).
+    pub mean_fraction: f64,
+    /// Share of the lap within 0.1 m of the usable edge (half the car width
+    /// plus the margin from the track edge).
+    pub at_limit_fraction: f64,
+    /// Smallest distance from the car's side to a track edge [m].
+    pub min_edge_clearance_m: f64,
+}
+
+/// Summary of a track as printed by `apex track info`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TrackInfo {
+    pub name: String,
+    pub source: String,
+    pub length_m: f64,
+    pub closed: bool,
+    pub corners: usize,
+    pub min_radius_m: f64,
+    pub sectors_m: Vec<f64>,
+    pub raceline_length_m: Option<f64>,
+    pub centreline_length_m: Option<f64>,
+    pub width_use: Option<WidthUse>,
+    pub start_speed_mps: Option<f64>,
+    pub elevation_range_m: f64,
+}
+
+/// Summarise a track; `vehicle_width_m` is the car width the racing line
+/// was computed for.
+pub fn summarise(t: &Track, vehicle_width_m: f64) -> TrackInfo {
+    let corners = find_corners(&t.stations).len();
+    let min_radius_m = t
+        .stations
+        .iter()
+        .map(|s| 1.0 / s.curvature_per_m.abs().max(1e-12))
+        .fold(f64::INFINITY, f64::min);
+    let width_use = t.raceline_length_m.map(|_| {
+        let half = vehicle_width_m / 2.0;
+        let n = t.stations.len().max(1) as f64;
+        let (mut frac, mut at, mut clear) = (0.0, 0.0, f64::INFINITY);
+        for s in &t.stations {
+            let (wl, wr) = (s.width_left_m, s.width_right_m);
+            let usable_half = ((wl + wr) / 2.0 - half - MARGIN_M).max(1e-6);
+            frac += ((wl - wr).abs() / 2.0 / usable_half).min(1.0);
+            let edge = wl.min(wr) - half;
+            if edge <= MARGIN_M + 0.1 {
+                at += 1.0;
+            }
+            clear = f64::min(clear, edge);
+        }
+        WidthUse {
+            mean_fraction: frac / n,
+            at_limit_fraction: at / n,
+            min_edge_clearance_m: clear,
+        }
+    });
+    let (zmin, zmax) = t
+        .stations
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+            (a.min(s.z_m), b.max(s.z_m))
+        });
+    TrackInfo {
+        name: t.name.clone(),
+        source: t.source.clone(),
+        length_m: t.length_m,
+        closed: t.closed,
+        corners,
+        min_radius_m,
+        sectors_m: t.sectors_m.clone(),
+        raceline_length_m: t.raceline_length_m,
+        centreline_length_m: t.centreline_length_m,
+        width_use,
+        start_speed_mps: (!t.closed).then_some(t.start_speed_mps),
+        elevation_range_m: if zmax >= zmin { zmax - zmin } else { 0.0 },
+    }
+}
+
+fn load(track: &Path, car: Option<&Path>) -> Result<(Track, f64), Error> {
+    let (_, car) = cli::load_car(&CarArgs {
+        car: car.map(Path::to_path_buf),
+        ..CarArgs::default()
+    })?;
+    let t = cli::load_track(Some(track), &car)?;
+    Ok((t, car.geometry.width_m))
+}
+
+/// `apex track info F [--car C] [--json]`.
+pub fn info(track: &Path, car: Option<&Path>, json: bool) -> Result<String, Error> {
+    let (t, width) = load(track, car)?;
+    let i = summarise(&t, width);
+    if json {
+        return Ok(serde_json::to_string_pretty(&i).expect("track info serialises"));
+    }
+    let mut s = String::new();
+    let _ = writeln!(s, "{} ({})", i.name, i.source);
+    let _ = writeln!(
+        s,
+        "  length        {:.1} m, {}",
+        i.length_m,
+        if i.closed { "closed circuit" } else { "open course" }
+    );
+    if let Some(v) = i.start_speed_mps {
+        let _ = writeln!(s, "  start speed   {:.1} m/s", v);
+    }
+    let _ = writeln!(s, "  corners       {}", i.corners);
+    let _ = writeln!(s, "  tightest      R {:.1} m", i.min_radius_m);
+    if i.sectors_m.is_empty() {
+        let _ = writeln!(s, "  sectors       1");
+    } else {
+        let b: Vec<String> = i.sectors_m.iter().map(|b| format!("{b:.1}")).collect();
+        let _ = writeln!(
+            s,
+            "  sectors       {} (boundaries at {} m)",
+            i.sectors_m.len() + 1,
+            b.join(", ")
+        );
+    }
+    if i.elevation_range_m > 0.0 {
+        let _ = writeln!(s, "  elevation     {:.1} m range", i.elevation_range_m);
+    }
+    if let (Some(rl), Some(cl)) = (i.raceline_length_m, i.centreline_length_m) {
+        let _ = writeln!(
+            s,
+            "  racing line   {:.1} m (centreline {:.1} m, {:+.2} %), for a car {:.2} m wide",
+            rl,
+            cl,
+            (rl / cl - 1.0) * 100.0,
+            width
+        );
+    }
+    if let Some(w) = i.width_use {
+        let _ = writeln!(
+            s,
+            "  width use     {:.0} % of the usable half-width on average, at the usable edge {:.0} % of the lap, closest {:.2} m from an edge",
+            w.mean_fraction * 100.0,
+            w.at_limit_fraction * 100.0,
+            w.min_edge_clearance_m
+        );
+    }
+    Ok(s.trim_end().to_string())
+}
+
+/// The driven line as CSV: `# x_m,y_m`, or in the TUM centreline layout
+/// `# x_m,y_m,w_tr_right_m,w_tr_left_m` when widths are known.
+pub fn export_csv(t: &Track) -> String {
+    let widths = t
+        .stations
+        .iter()
+        .any(|s| s.width_left_m > 0.0 || s.width_right_m > 0.0);
+    let mut s = String::new();
+    if widths {
+        s.push_str("# x_m,y_m,w_tr_right_m,w_tr_left_m\n");
+    } else {
+        s.push_str("# x_m,y_m\n");
+    }
+    for p in &t.stations {
+        if widths {
+            let _ = writeln!(
+                s,
+                "{:.4},{:.4},{:.4},{:.4}",
+                p.x_m, p.y_m, p.width_right_m, p.width_left_m
+            );
+        } else {
+            let _ = writeln!(s, "{:.4},{:.4}", p.x_m, p.y_m);
+        }
+    }
+    s
+}
+
+/// `apex track export F --out G.csv [--force] [--car C]`.
+pub fn export(track: &Path, out: &Path, force: bool, car: Option<&Path>) -> Result<String, Error> {
+    let (t, _) = load(track, car)?;
+    let text = export_csv(&t);
+    crate::fsutil::write_atomic(out, text.as_bytes(), force)?;
+    Ok(format!(
+        "wrote {} points ({:.1} m, {}) to {}",
+        t.stations.len(),
+        t.length_m,
+        if t.closed { "closed" } else { "open" },
+        out.display()
+    ))
+}

@@ -1,0 +1,243 @@
+//! From measured points to a smooth driven line: chord-length cubic spline,
+//! uniform resampling, Whittaker smoothing (removes point noise before it is
+//! differentiated twice), a second spline through the smoothed points and
+//! analytic heading and curvature.
+
+use super::Station;
+use super::numeric::{CubicSpline, whittaker, whittaker_lambda};
+
+/// Spacing of the intermediate uniform resampling used for smoothing [m].
+pub const SMOOTHING_SPACING_M: f64 = 1.0;
+/// Default half-power wavelength of the positional smoothing [m]: point
+/// noise with a wavelength below this is removed; corners (wavelengths of
+/// tens of metres and more) are kept.
+pub const DEFAULT_SMOOTHING_CUTOFF_M: f64 = 12.0;
+
+/// A smooth driven line sampled at uniform arc length.
+#[derive(Debug, Clone)]
+pub struct SmoothLine {
+    pub closed: bool,
+    pub length_m: f64,
+    pub stations: Vec<Station>,
+}
+
+/// Fit a smooth line through `pts` (closed: the last point does not repeat
+/// the first) and sample it every `step_m` metres (adjusted to divide the
+/// length). `widths` are `(left, right)` per point, interpolated along the
+/// line. `cutoff_m` is the smoothing wavelength (0 = interpolate exactly).
+pub fn smooth_line(
+    pts: &[[f64; 2]],
+    widths: Option<&[[f64; 2]]>,
+    closed: bool,
+    cutoff_m: f64,
+    step_m: f64,
+) -> SmoothLine {
+    // 1. Chord-length parametrisation of the raw points.
+    let (t_raw, xr, yr, wr) = parametrise(pts, widths, closed);
+    let total = *t_raw.last().unwrap_or(&0.0);
+    let sx = CubicSpline::new(&t_raw, &xr, closed);
+    let sy = CubicSpline::new(&t_raw, &yr, closed);
+    // 2. Uniform resampling every ~1 m and smoothing.
+    let nseg = ((total / SMOOTHING_SPACING_M).round() as usize).max(if closed { 8 } else { 4 });
+    let h0 = total / nseg as f64;
+    let count = if closed { nseg } else { nseg + 1 };
+    let mut ux: Vec<f64> = (0..count).map(|i| sx.eval(i as f64 * h0).0).collect();
+    let mut uy: Vec<f64> = (0..count).map(|i| sy.eval(i as f64 * h0).0).collect();
+    if cutoff_m > 0.0 {
+        let lambda = whittaker_lambda(cutoff_m, h0);
+        ux = whittaker(&ux, lambda, closed);
+        uy = whittaker(&uy, lambda, closed);
+    }
+    let smooth_pts: Vec<[f64; 2]> = ux.iter().zip(&uy).map(|(&x, &y)| [x, y]).collect();
+    // 3. Spline through the smoothed points, sampled at the station step.
+    let (t2, x2, y2, _) = parametrise(&smooth_pts, None, closed);
+    let length = *t2.last().unwrap_or(&0.0);
+    let sx2 = CubicSpline::new(&t2, &x2, closed);
+    let sy2 = CubicSpline::new(&t2, &y2, closed);
+    let segs = ((length / step_m.max(1e-3)).ceil() as usize).max(if closed { 3 } else { 1 });
+    let ds = length / segs as f64;
+    let n_out = if closed { segs } else { segs + 1 };
+    let wl_spline = wr.as_ref().map(|w| lerp_table(&t_raw, &w.0));
+    let wr_spline = wr.as_ref().map(|w| lerp_table(&t_raw, &w.1));
+    let stations = (0..n_out)
+        .map(|i| {
+            let s = (i as f64 * ds).min(length);
+            let (x, dx, ddx) = sx2.eval(s);
+            let (y, dy, ddy) = sy2.eval(s);
+            let speed2 = (dx * dx + dy * dy).max(1e-18);
+            let kappa = (dx * ddy - dy * ddx) / speed2.powf(1.5);
+            let mut st = Station::new(s, kappa);
+            st.x_m = x;
+            st.y_m = y;
+            st.heading_rad = dy.atan2(dx);
+            let frac = if length > 0.0 { s / length * total } else { 0.0 };
+            if let (Some(l), Some(r)) = (&wl_spline, &wr_spline) {
+                st.width_left_m = l.at(frac);
+                st.width_right_m = r.at(frac);
+            }
+            st
+        })
+        .collect();
+    SmoothLine {
+        closed,
+        length_m: length,
+        stations,
+    }
+}
+
+type Param = (Vec<f64>, Vec<f64>, Vec<f64>, Option<(Vec<f64>, Vec<f64>)>);
+
+fn parametrise(pts: &[[f64; 2]], widths: Option<&[[f64; 2]]>, closed: bool) -> Param {
+    let mut t = Vec::with_capacity(pts.len() + 1);
+    let mut x = Vec::with_capacity(pts.len() + 1);
+    let mut y = Vec::with_capacity(pts.len() + 1);
+    let mut wl = Vec::new();
+    let mut wr = Vec::new();
+    let n = pts.len();
+    let m = if closed { n + 1 } else { n };
+    let mut acc = 0.0;
+    for k in 0..m {
+        let p = pts[k % n];
+        if k > 0 {
+            let q = pts[(k - 1) % n];
+            // Coincident points would give a zero-length knot interval.
+            acc += (p[0] - q[0]).hypot(p[1] - q[1]).max(1e-6);
+        }
+        t.push(acc);
+        x.push(p[0]);
+        y.push(p[1]);
+        if let Some(w) = widths {
+            wl.push(w[k % n][0]);
+            wr.push(w[k % n][1]);
+        }
+    }
+    let w = widths.map(|_| (wl, wr));
+    (t, x, y, w)
+}
+
+struct LerpTable<'a> {
+    t: &'a [f64],
+    v: Vec<f64>,
+}
+
+fn lerp_table<'a>(t: &'a [f64], v: &[f64]) -> LerpTable<'a> {
+    LerpTable { t, v: v.to_vec() }
+}
+
+impl LerpTable<'_> {
+    fn at(&self, x: f64) -> f64 {
+        let n = self.t.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let x = x.clamp(self.t[0], self.t[n - 1]);
+        let i = match self.t.binary_search_by(|v| v.total_cmp(&x)) {
+            Ok(i) => return self.v[i],
+            Err(i) => i.clamp(1, n - 1),
+        };
+        let (t0, t1) = (self.t[i - 1], self.t[i]);
+        let f = if t1 > t0 { (x - t0) / (t1 - t0) } else { 0.0 };
+        self.v[i - 1] + f * (self.v[i] - self.v[i - 1])
+    }
+}
+
+/// Length of the polyline through `pts` (closed: including the closing
+/// segment).
+pub fn polyline_length(pts: &[[f64; 2]], closed: bool) -> f64 {
+    let n = pts.len();
+    let m = if closed { n } else { n.saturating_sub(1) };
+    (0..m)
+        .map(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            (b[0] - a[0]).hypot(b[1] - a[1])
+        })
+        .sum()
+}
+
+/// The first pair of non-adjacent polyline segments that cross, as indices
+/// of their first points (segment `i` runs from point `i` to `i+1`).
+/// Uses a uniform grid so a 2000-point line is checked in milliseconds.
+pub fn find_self_crossing(pts: &[[f64; 2]], closed: bool) -> Option<(usize, usize)> {
+    let n = pts.len();
+    let nseg = if closed { n } else { n.saturating_sub(1) };
+    if nseg < 3 {
+        return None;
+    }
+    let seg = |i: usize| (pts[i], pts[(i + 1) % n]);
+    let (mut xmin, mut ymin, mut xmax, mut ymax) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    let mut maxlen: f64 = 0.0;
+    for i in 0..nseg {
+        let (a, b) = seg(i);
+        xmin = xmin.min(a[0]);
+        ymin = ymin.min(a[1]);
+        xmax = xmax.max(a[0]);
+        ymax = ymax.max(a[1]);
+        maxlen = maxlen.max((b[0] - a[0]).hypot(b[1] - a[1]));
+    }
+    let extent = (xmax - xmin).max(ymax - ymin).max(1e-9);
+    // Cells about as large as the longest segment, capped to keep the grid small.
+    let cell = maxlen.max(extent / 512.0).max(1e-9);
+    let nx = ((xmax - xmin) / cell) as usize + 1;
+    let ny = ((ymax - ymin) / cell) as usize + 1;
+    let mut grid: std::collections::HashMap<(usize, usize), Vec<usize>> =
+        std::collections::HashMap::new();
+    for i in 0..nseg {
+        let (a, b) = seg(i);
+        let cx0 = ((a[0].min(b[0]) - xmin) / cell) as usize;
+        let cx1 = (((a[0].max(b[0]) - xmin) / cell) as usize).min(nx - 1);
+        let cy0 = ((a[1].min(b[1]) - ymin) / cell) as usize;
+        let cy1 = (((a[1].max(b[1]) - ymin) / cell) as usize).min(ny - 1);
+        for cx in cx0..=cx1 {
+            for cy in cy0..=cy1 {
+                grid.entry((cx, cy)).or_default().push(i);
+            }
+        }
+    }
+    let mut best: Option<(usize, usize)> = None;
+    for list in grid.values() {
+        for (k, &i) in list.iter().enumerate() {
+            for &j in &list[k + 1..] {
+                let (i, j) = (i.min(j), i.max(j));
+                let adjacent = j == i + 1 || (closed && i == 0 && j == nseg - 1);
+                if adjacent || i == j {
+                    continue;
+                }
+                let (a, b) = seg(i);
+                let (c, d) = seg(j);
+                if segments_cross(a, b, c, d) && best.is_none_or(|bb| (i, j) < bb) {
+                    best = Some((i, j));
+                }
+            }
+        }
+    }
+    best
+}
+
+fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+    };
+    let d1 = orient(c, d, a);
+    let d2 = orient(c, d, b);
+    let d3 = orient(a, b, c);
+    let d4 = orient(a, b, d);
+    (d1 > 0.0) != (d2 > 0.0) && (d3 > 0.0) != (d4 > 0.0) && d1 != 0.0 && d3 != 0.0
+}
+
+/// `sum kappa_i^2 ds_i` over the stations [1/m]: the bending energy of the
+/// line, the quantity the minimum-curvature racing line minimises.
+pub fn curvature_energy(stations: &[Station], length_m: f64, closed: bool) -> f64 {
+    let n = stations.len();
+    (0..n)
+        .map(|i| {
+            let ds = if i + 1 < n {
+                stations[i + 1].s_m - stations[i].s_m
+            } else if closed {
+                length_m - stations[i].s_m
+            } else {
+                0.0
+            };
+            stations[i].curvature_per_m.powi(2) * ds
+        })
+        .sum()
+}

@@ -1,0 +1,258 @@
+//! Minimum-curvature racing line (Heilmeier et al. 2019, "Minimum curvature
+//! trajectory planning and control for an autonomous race car", Vehicle
+//! System Dynamics 58(10)).
+//!
+//! The line is the reference (centre) line moved sideways along its unit
+//! normals: `r_i = p_i + alpha_i n_i`, `alpha_i` positive to the left. With
+//! the parameter derivative `r'_i` held at the current linearisation point,
+//! the curvature at node `i`,
+//!
+//! ```text
+//!   kappa_i = (x'_i y''_i - y'_i x''_i) / |r'_i|^3 = a_i . r''_i,
+//!   a_i = (-y'_i, x'_i) / |r'_i|^3,
+//! ```
+//!
+//! is linear in the offsets because `r''_i = r_{i+1} - 2 r_i + r_{i-1}` is.
+//! (Heilmeier's paper takes `r''` from the cubic spline through the nodes,
+//! `T m = 6 D r` with the (1 4 1) tridiagonal `T`; we use the second
+//! difference, i.e. `T` replaced by `6 I`, which keeps the Hessian
+//! pentadiagonal so the QP is solved in `O(n)` per iteration instead of
+//! with dense `O(n^3)` algebra; on the ~3 m node spacing the two agree to the
+//! order of `h^2 kappa''`.) The quadratic program
+//!
+//! ```text
+//!   minimise   sum_i w_i kappa_i(alpha)^2 + eps |alpha|^2
+//!   subject to -w_right_i + c <= alpha_i <= w_left_i - c,
+//!   c = vehicle_width / 2 + margin,
+//! ```
+//!
+//! with `w_i = |r'_i|` (so the sum approximates `integral kappa^2 ds`) is
+//! convex; it is solved by the primal-dual active-set method (Hintermüller,
+//! Ito & Kunisch 2003, a semismooth Newton method for bound constraints) on
+//! the banded normal equations. Because `a_i` was frozen at the
+//! linearisation point, the QP is re-linearised about the new line and
+//! solved again until the offsets move less than 1 cm (Heilmeier's
+//! "iterative" variant), at most [`MAX_OUTER_ITERATIONS`] times.
+
+use super::numeric::SymBand;
+
+/// Outer re-linearisation iterations at most.
+pub const MAX_OUTER_ITERATIONS: usize = 8;
+/// Active-set iterations at most per QP.
+pub const MAX_ACTIVE_SET_ITERATIONS: usize = 200;
+
+/// Result of the optimisation.
+#[derive(Debug, Clone)]
+pub struct MinCurvature {
+    /// Lateral offsets along the normals [m], positive to the left.
+    pub alpha_m: Vec<f64>,
+    /// Outer iterations done.
+    pub iterations: usize,
+    /// Whether every QP's active set converged.
+    pub converged: bool,
+}
+
+/// Minimum-curvature offsets for reference points `p` with unit left
+/// normals `normal` and bounds `lo <= alpha <= hi` (`lo <= 0 <= hi` is not
+/// required). `closed` makes the node sequence cyclic.
+pub fn optimise(
+    p: &[[f64; 2]],
+    normal: &[[f64; 2]],
+    lo: &[f64],
+    hi: &[f64],
+    closed: bool,
+) -> MinCurvature {
+    let n = p.len();
+    let mut alpha: Vec<f64> = (0..n).map(|i| 0.0f64.clamp(lo[i], hi[i])).collect();
+    if n < 5 {
+        return MinCurvature {
+            alpha_m: alpha,
+            iterations: 0,
+            converged: true,
+        };
+    }
+    let mut converged = true;
+    let mut iterations = 0;
+    for _ in 0..MAX_OUTER_ITERATIONS {
+        iterations += 1;
+        let (h, f) = assemble(p, normal, &alpha, closed);
+        let (next, ok) = box_qp(&h, &f, lo, hi, closed, &alpha);
+        converged &= ok;
+        let change = next
+            .iter()
+            .zip(&alpha)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        alpha = next;
+        if change < 0.01 {
+            break;
+        }
+    }
+    MinCurvature {
+        alpha_m: alpha,
+        iterations,
+        converged,
+    }
+}
+
+/// Pentadiagonal (cyclic when closed) symmetric Hessian stored per row as
+/// offsets -2..=2.
+struct Penta {
+    n: usize,
+    closed: bool,
+    /// `rows[i][d + 2]` = `H(i, i + d)`.
+    rows: Vec<[f64; 5]>,
+}
+
+impl Penta {
+    fn neighbour(&self, i: usize, d: isize) -> Option<usize> {
+        let j = i as isize + d;
+        if self.closed {
+            Some(j.rem_euclid(self.n as isize) as usize)
+        } else if j >= 0 && (j as usize) < self.n {
+            Some(j as usize)
+        } else {
+            None
+        }
+    }
+
+    fn add(&mut self, i: usize, d: isize, v: f64) {
+        self.rows[i][(d + 2) as usize] += v;
+    }
+
+    fn mul(&self, x: &[f64]) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| {
+                (-2..=2isize)
+                    .filter_map(|d| self.neighbour(i, d).map(|j| self.rows[i][(d + 2) as usize] * x[j]))
+                    .sum()
+            })
+            .collect()
+    }
+}
+
+/// Hessian `H = sum w_i g_i g_i^T + eps I` and gradient `f = sum w_i c_i
+/// g_i` of `sum w_i (c_i + g_i . alpha)^2 / 2`, linearised at `alpha0`.
+fn assemble(p: &[[f64; 2]], nrm: &[[f64; 2]], alpha0: &[f64], closed: bool) -> (Penta, Vec<f64>) {
+    let n = p.len();
+    let r: Vec<[f64; 2]> = (0..n)
+        .map(|i| [p[i][0] + alpha0[i] * nrm[i][0], p[i][1] + alpha0[i] * nrm[i][1]])
+        .collect();
+    let mut h = Penta {
+        n,
+        closed,
+        rows: vec![[0.0; 5]; n],
+    };
+    let mut f = vec![0.0; n];
+    let rows: Box<dyn Iterator<Item = usize>> = if closed {
+        Box::new(0..n)
+    } else {
+        Box::new(1..n - 1)
+    };
+    for i in rows {
+        let im = (i + n - 1) % n;
+        let ip = (i + 1) % n;
+        let d1 = [(r[ip][0] - r[im][0]) / 2.0, (r[ip][1] - r[im][1]) / 2.0];
+        let len = d1[0].hypot(d1[1]).max(1e-9);
+        let a = [-d1[1] / len.powi(3), d1[0] / len.powi(3)];
+        let dot = |v: [f64; 2]| a[0] * v[0] + a[1] * v[1];
+        // kappa_i = c + g_m alpha_{i-1} + g_0 alpha_i + g_p alpha_{i+1}
+        let c = dot([
+            p[ip][0] - 2.0 * p[i][0] + p[im][0],
+            p[ip][1] - 2.0 * p[i][1] + p[im][1],
+        ]);
+        let g = [dot(nrm[im]), -2.0 * dot(nrm[i]), dot(nrm[ip])];
+        let idx = [im, i, ip];
+        let w = len;
+        for u in 0..3 {
+            f[idx[u]] += w * c * g[u];
+            for v in 0..3 {
+                let d = v as isize - u as isize;
+                h.add(idx[u], d, w * g[u] * g[v]);
+            }
+        }
+    }
+    let mean_diag = h.rows.iter().map(|r| r[2]).sum::<f64>() / n as f64;
+    let eps = 1e-6 * mean_diag.max(1e-12);
+    for i in 0..n {
+        h.add(i, 0, eps);
+    }
+    (h, f)
+}
+
+/// `min 1/2 x^T H x + f^T x, lo <= x <= hi` by primal-dual active sets.
+/// Returns the solution and whether the active set converged (if not, the
+/// last iterate is clamped to the bounds).
+fn box_qp(h: &Penta, f: &[f64], lo: &[f64], hi: &[f64], closed: bool, x0: &[f64]) -> (Vec<f64>, bool) {
+    let n = h.n;
+    // 0 free, 1 at the upper bound, -1 at the lower bound.
+    let mut state = vec![0i8; n];
+    for i in 0..n {
+        if x0[i] >= hi[i] {
+            state[i] = 1;
+        } else if x0[i] <= lo[i] {
+            state[i] = -1;
+        }
+    }
+    let c = h.rows.iter().map(|r| r[2]).sum::<f64>() / n as f64;
+    let mut x = x0.to_vec();
+    for _ in 0..MAX_ACTIVE_SET_ITERATIONS {
+        let fixed = |i: usize, st: &[i8]| match st[i] {
+            1 => Some(hi[i]),
+            -1 => Some(lo[i]),
+            _ => None,
+        };
+        let mut a = if closed {
+            SymBand::new_cyclic(n, 2)
+        } else {
+            SymBand::new(n, 2)
+        };
+        let mut rhs = vec![0.0; n];
+        for i in 0..n {
+            if let Some(v) = fixed(i, &state) {
+                a.add(i, i, 1.0);
+                rhs[i] = v;
+                continue;
+            }
+            rhs[i] = -f[i];
+            for d in -2..=2isize {
+                let Some(j) = h.neighbour(i, d) else { continue };
+                let hij = h.rows[i][(d + 2) as usize];
+                match fixed(j, &state) {
+                    Some(v) => rhs[i] -= hij * v,
+                    // Each free pair is added once (j >= i in the loop over d > 0).
+                    None if d >= 0 => a.add(i, j, hij),
+                    None => {}
+                }
+            }
+        }
+        let Some(ch) = a.factor() else {
+            break;
+        };
+        x = ch.solve(&rhs);
+        let hx = h.mul(&x);
+        let mut changed = false;
+        for i in 0..n {
+            let lambda = -(hx[i] + f[i]);
+            let lam = if state[i] == 0 { 0.0 } else { lambda };
+            let new = if lam + c * (x[i] - hi[i]) > 0.0 {
+                1
+            } else if lam + c * (x[i] - lo[i]) < 0.0 {
+                -1
+            } else {
+                0
+            };
+            if new != state[i] {
+                changed = true;
+                state[i] = new;
+            }
+        }
+        if !changed {
+            return (x, true);
+        }
+    }
+    for i in 0..n {
+        x[i] = x[i].clamp(lo[i], hi[i]);
+    }
+    (x, false)
+}

@@ -1,0 +1,481 @@
+//! apex's own track format: a TOML list of segments (straights, circular
+//! arcs and clothoid transitions) with widths, elevation change, banking and
+//! grip per segment. The geometry is exact: curvature is what the author
+//! wrote (constant on arcs, linear in `s` on transitions), heading is its
+//! integral and the position is integrated analytically on straights and
+//! arcs and by composite Simpson quadrature on clothoids. Every key is
+//! documented in the README section "Tracks".
+
+use super::{Station, Track};
+use crate::InputError;
+use serde::Deserialize;
+use std::f64::consts::PI;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrackFile {
+    name: String,
+    closed: bool,
+    #[serde(default)]
+    width_m: Option<f64>,
+    #[serde(default)]
+    start_speed_mps: Option<f64>,
+    #[serde(default)]
+    start_elevation_m: Option<f64>,
+    #[serde(default)]
+    sectors_m: Option<Vec<f64>>,
+    #[serde(default)]
+    station_step_m: Option<f64>,
+    #[serde(default)]
+    closure_tolerance_m: Option<f64>,
+    #[serde(default)]
+    closure_tolerance_deg: Option<f64>,
+    #[serde(default)]
+    segment: Vec<SegmentSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SegmentSpec {
+    #[serde(rename = "type")]
+    kind: String,
+    length_m: Option<f64>,
+    radius_m: Option<f64>,
+    angle_deg: Option<f64>,
+    direction: Option<String>,
+    from_radius_m: Option<f64>,
+    to_radius_m: Option<f64>,
+    from_curvature_per_m: Option<f64>,
+    to_curvature_per_m: Option<f64>,
+    width_m: Option<f64>,
+    width_left_m: Option<f64>,
+    width_right_m: Option<f64>,
+    elevation_change_m: Option<f64>,
+    banking_deg: Option<f64>,
+    grip_factor: Option<f64>,
+    #[serde(default)]
+    sector_start: bool,
+}
+
+/// One resolved segment: curvature linear from `k0` to `k1` over `length`.
+#[derive(Debug, Clone, Copy)]
+struct Seg {
+    length_m: f64,
+    k0: f64,
+    k1: f64,
+    width_left_m: f64,
+    width_right_m: f64,
+    dz_m: f64,
+    banking_rad: f64,
+    grip: f64,
+}
+
+/// Start pose of a segment.
+#[derive(Debug, Clone, Copy)]
+struct Pose {
+    x: f64,
+    y: f64,
+    psi: f64,
+    z: f64,
+}
+
+impl Seg {
+    fn kappa(&self, u: f64) -> f64 {
+        self.k0 + (self.k1 - self.k0) * u / self.length_m
+    }
+
+    /// `psi(u) = psi0 + k0 u + (k1 - k0) u^2 / (2 L)`.
+    fn heading(&self, psi0: f64, u: f64) -> f64 {
+        psi0 + self.k0 * u + (self.k1 - self.k0) * u * u / (2.0 * self.length_m)
+    }
+
+    /// Position after `u` metres from `start`: exact for constant
+    /// curvature (`x = (sin(psi) - sin(psi0)) / k`, ...), composite Simpson
+    /// on `(cos psi, sin psi)` for a clothoid.
+    fn pose(&self, start: Pose, u: f64) -> Pose {
+        let psi = self.heading(start.psi, u);
+        let (dx, dy) = if (self.k1 - self.k0).abs() < 1e-15 {
+            let k = self.k0;
+            if k.abs() * u < 1e-9 {
+                (u * start.psi.cos(), u * start.psi.sin())
+            } else {
+                ((psi.sin() - start.psi.sin()) / k, (start.psi.cos() - psi.cos()) / k)
+            }
+        } else {
+            let m = (((u / 2.0).ceil() as usize).max(8)) * 2;
+            let h = u / m as f64;
+            let (mut sx, mut sy) = (0.0, 0.0);
+            for j in 0..=m {
+                let w = if j == 0 || j == m {
+                    1.0
+                } else if j % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                let p = self.heading(start.psi, j as f64 * h);
+                sx += w * p.cos();
+                sy += w * p.sin();
+            }
+            (sx * h / 3.0, sy * h / 3.0)
+        };
+        Pose {
+            x: start.x + dx,
+            y: start.y + dy,
+            psi,
+            z: start.z + self.dz_m * u / self.length_m,
+        }
+    }
+}
+
+fn err(file: &str, place: impl Into<String>, msg: impl Into<String>) -> InputError {
+    InputError::new(file, place, msg)
+}
+
+fn check_range(
+    file: &str,
+    key: &str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    lo_open: bool,
+) -> Result<f64, InputError> {
+    let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
+    if ok {
+        Ok(v)
+    } else {
+        Err(err(
+            file,
+            key,
+            format!(
+                "{v} is out of range; allowed: {}{lo}, {hi}]",
+                if lo_open { "(" } else { "[" }
+            ),
+        ))
+    }
+}
+
+fn require(file: &str, key: &str, v: Option<f64>, what: &str) -> Result<f64, InputError> {
+    v.ok_or_else(|| err(file, key, format!("missing; {what}")))
+}
+
+fn direction_sign(file: &str, key: &str, d: Option<&str>) -> Result<f64, InputError> {
+    match d {
+        Some("left") => Ok(1.0),
+        Some("right") => Ok(-1.0),
+        Some(other) => Err(err(
+            file,
+            key,
+            format!("`{other}` is not a direction; allowed: \"left\", \"right\""),
+        )),
+        None => Err(err(file, key, "missing; allowed: \"left\", \"right\"")),
+    }
+}
+
+/// Parse an apex TOML track.
+pub fn parse(file: &str, text: &str) -> Result<Track, InputError> {
+    let spec: TrackFile = toml::from_str(text).map_err(|e| {
+        let place = e
+            .span()
+            .map(|sp| format!("line {}", text[..sp.start.min(text.len())].lines().count().max(1)))
+            .unwrap_or_else(|| "toml".to_string());
+        err(file, place, e.message().to_string())
+    })?;
+    if spec.segment.is_empty() {
+        return Err(err(file, "segment", "a track needs at least one [[segment]]"));
+    }
+    let default_width = match spec.width_m {
+        Some(w) => check_range(file, "width_m", w, 0.0, 100.0, true)?,
+        None => 10.0,
+    };
+    let step = match spec.station_step_m {
+        Some(v) => check_range(file, "station_step_m", v, 0.0, 10.0, true)?,
+        None => 1.0,
+    };
+    let tol_m = match spec.closure_tolerance_m {
+        Some(v) => check_range(file, "closure_tolerance_m", v, 0.0, 100.0, true)?,
+        None => 1.0,
+    };
+    let tol_deg = match spec.closure_tolerance_deg {
+        Some(v) => check_range(file, "closure_tolerance_deg", v, 0.0, 45.0, true)?,
+        None => 1.0,
+    };
+    let start_speed = match (spec.start_speed_mps, spec.closed) {
+        (Some(_), true) => {
+            return Err(err(
+                file,
+                "start_speed_mps",
+                "only allowed for open courses (closed = false); a closed lap starts at its own flying speed",
+            ));
+        }
+        (Some(v), false) => check_range(file, "start_speed_mps", v, 0.0, 150.0, false)?,
+        (None, _) => 0.0,
+    };
+    let z0 = match spec.start_elevation_m {
+        Some(v) => check_range(file, "start_elevation_m", v, -1000.0, 9000.0, false)?,
+        None => 0.0,
+    };
+
+    let mut segs = Vec::with_capacity(spec.segment.len());
+    let mut sector_starts = Vec::new();
+    let mut s_acc = 0.0;
+    for (i, sp) in spec.segment.iter().enumerate() {
+        let key = |k: &str| format!("segment[{}].{k}", i + 1);
+        let (length, k0, k1) = match sp.kind.as_str() {
+            "straight" => {
+                for (name, v) in [
+                    ("radius_m", sp.radius_m),
+                    ("angle_deg", sp.angle_deg),
+                    ("from_radius_m", sp.from_radius_m),
+                    ("to_radius_m", sp.to_radius_m),
+                ] {
+                    if v.is_some() {
+                        return Err(err(file, key(name), "not allowed on a straight"));
+                    }
+                }
+                let l = require(file, &key("length_m"), sp.length_m, "allowed: (0, 100000] m")?;
+                (check_range(file, &key("length_m"), l, 0.0, 1e5, true)?, 0.0, 0.0)
+            }
+            "arc" => {
+                if sp.length_m.is_some() {
+                    return Err(err(
+                        file,
+                        key("length_m"),
+                        "not allowed on an arc; give radius_m and angle_deg",
+                    ));
+                }
+                let r = require(file, &key("radius_m"), sp.radius_m, "allowed: [1, 100000] m")?;
+                let r = check_range(file, &key("radius_m"), r, 1.0, 1e5, false)?;
+                let a = require(file, &key("angle_deg"), sp.angle_deg, "allowed: (0, 3600] deg")?;
+                let a = check_range(file, &key("angle_deg"), a, 0.0, 3600.0, true)?;
+                let sg = direction_sign(file, &key("direction"), sp.direction.as_deref())?;
+                (r * a.to_radians(), sg / r, sg / r)
+            }
+            "transition" => {
+                let l = require(file, &key("length_m"), sp.length_m, "allowed: (0, 100000] m")?;
+                let l = check_range(file, &key("length_m"), l, 0.0, 1e5, true)?;
+                let by_radius = sp.from_radius_m.is_some() || sp.to_radius_m.is_some();
+                let by_kappa =
+                    sp.from_curvature_per_m.is_some() || sp.to_curvature_per_m.is_some();
+                if by_radius && by_kappa {
+                    return Err(err(
+                        file,
+                        key("from_radius_m"),
+                        "give either from_/to_radius_m (with direction) or from_/to_curvature_per_m, not both",
+                    ));
+                }
+                if by_radius {
+                    let sg = direction_sign(file, &key("direction"), sp.direction.as_deref())?;
+                    let k = |name: &str, v: Option<f64>| -> Result<f64, InputError> {
+                        match v {
+                            None => Ok(0.0),
+                            Some(r) => {
+                                Ok(sg / check_range(file, &key(name), r, 1.0, 1e5, false)?)
+                            }
+                        }
+                    };
+                    (l, k("from_radius_m", sp.from_radius_m)?, k("to_radius_m", sp.to_radius_m)?)
+                } else {
+                    if sp.direction.is_some() {
+                        return Err(err(
+                            file,
+                            key("direction"),
+                            "not used with signed from_/to_curvature_per_m (positive = left)",
+                        ));
+                    }
+                    let k = |name: &str, v: Option<f64>| match v {
+                        None => Ok(0.0),
+                        Some(k) => check_range(file, &key(name), k, -1.0, 1.0, false),
+                    };
+                    (
+                        l,
+                        k("from_curvature_per_m", sp.from_curvature_per_m)?,
+                        k("to_curvature_per_m", sp.to_curvature_per_m)?,
+                    )
+                }
+            }
+            other => {
+                return Err(err(
+                    file,
+                    key("type"),
+                    format!(
+                        "`{other}` is not a segment type; allowed: \"straight\", \"arc\", \"transition\""
+                    ),
+                ));
+            }
+        };
+        if sp.kind != "transition" {
+            for (name, v) in [
+                ("from_curvature_per_m", sp.from_curvature_per_m),
+                ("to_curvature_per_m", sp.to_curvature_per_m),
+            ] {
+                if v.is_some() {
+                    return Err(err(file, key(name), "only allowed on a transition"));
+                }
+            }
+        }
+        if sp.kind == "straight" && sp.direction.is_some() {
+            return Err(err(file, key("direction"), "not allowed on a straight"));
+        }
+        let (wl, wr) = match (sp.width_m, sp.width_left_m, sp.width_right_m) {
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                return Err(err(
+                    file,
+                    key("width_m"),
+                    "give width_m or width_left_m/width_right_m, not both",
+                ));
+            }
+            (Some(w), None, None) => {
+                let w = check_range(file, &key("width_m"), w, 0.0, 100.0, true)?;
+                (w / 2.0, w / 2.0)
+            }
+            (None, l, r) => {
+                let side = |name: &str, v: Option<f64>| match v {
+                    Some(v) => check_range(file, &key(name), v, 0.0, 50.0, false),
+                    None => Ok(default_width / 2.0),
+                };
+                (side("width_left_m", l)?, side("width_right_m", r)?)
+            }
+        };
+        let dz = match sp.elevation_change_m {
+            Some(v) => check_range(
+                file,
+                &key("elevation_change_m"),
+                v,
+                -0.5 * length,
+                0.5 * length,
+                false,
+            )?,
+            None => 0.0,
+        };
+        let bank = match sp.banking_deg {
+            Some(v) => check_range(file, &key("banking_deg"), v, -45.0, 45.0, false)?,
+            None => 0.0,
+        };
+        let grip = match sp.grip_factor {
+            Some(v) => check_range(file, &key("grip_factor"), v, 0.0, 3.0, true)?,
+            None => 1.0,
+        };
+        if sp.sector_start && i > 0 {
+            sector_starts.push(s_acc);
+        }
+        segs.push(Seg {
+            length_m: length,
+            k0,
+            k1,
+            width_left_m: wl,
+            width_right_m: wr,
+            dz_m: dz,
+            banking_rad: bank.to_radians(),
+            grip,
+        });
+        s_acc += length;
+    }
+    let total = s_acc;
+
+    // Segment start poses.
+    let mut starts = Vec::with_capacity(segs.len() + 1);
+    let mut pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        psi: 0.0,
+        z: z0,
+    };
+    starts.push(pose);
+    for sg in &segs {
+        pose = sg.pose(pose, sg.length_m);
+        starts.push(pose);
+    }
+    let end = pose;
+    let (mut ex, mut ey) = (end.x, end.y);
+    if spec.closed {
+        let dist = ex.hypot(ey);
+        let dpsi = (end.psi + PI).rem_euclid(2.0 * PI) - PI;
+        let dz = end.z - z0;
+        if dist > tol_m || dpsi.to_degrees().abs() > tol_deg {
+            return Err(err(
+                file,
+                "segment",
+                format!(
+                    "closed track does not close: the end is {dist:.3} m from the start \
+                     (dx = {ex:.3} m, dy = {ey:.3} m) and its heading is off by {:.3} deg; \
+                     allowed: {tol_m} m and {tol_deg} deg (closure_tolerance_m, closure_tolerance_deg)",
+                    dpsi.to_degrees()
+                ),
+            ));
+        }
+        if dz.abs() > 0.5 {
+            return Err(err(
+                file,
+                "segment",
+                format!(
+                    "closed track does not close in elevation: the elevation changes sum to {dz:.3} m; allowed: within 0.5 m of 0"
+                ),
+            ));
+        }
+    } else {
+        ex = 0.0;
+        ey = 0.0;
+    }
+
+    // Sectors.
+    let mut sectors: Vec<f64> = sector_starts;
+    if let Some(list) = &spec.sectors_m {
+        for (k, &b) in list.iter().enumerate() {
+            let b = check_range(file, &format!("sectors_m[{}]", k + 1), b, 0.0, total, true)?;
+            if b >= total {
+                return Err(err(
+                    file,
+                    format!("sectors_m[{}]", k + 1),
+                    format!("{b} is out of range; allowed: (0, {total:.3}) m (the track length)"),
+                ));
+            }
+            sectors.push(b);
+        }
+    }
+    sectors.sort_by(f64::total_cmp);
+    sectors.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+
+    // Stations.
+    let nseg = ((total / step).ceil() as usize).max(if spec.closed { 3 } else { 1 });
+    let ds = total / nseg as f64;
+    let count = if spec.closed { nseg } else { nseg + 1 };
+    let mut stations = Vec::with_capacity(count);
+    let mut j = 0usize;
+    let mut seg_s0 = 0.0;
+    for i in 0..count {
+        let s = (i as f64 * ds).min(total);
+        while j + 1 < segs.len() && s >= seg_s0 + segs[j].length_m - 1e-9 {
+            seg_s0 += segs[j].length_m;
+            j += 1;
+        }
+        let sg = &segs[j];
+        let u = (s - seg_s0).clamp(0.0, sg.length_m);
+        let p = sg.pose(starts[j], u);
+        let mut st = Station::new(s, sg.kappa(u));
+        // Spread the (within-tolerance) closure error linearly so the drawn
+        // line closes; curvature is untouched.
+        let f = s / total;
+        st.x_m = p.x - f * ex;
+        st.y_m = p.y - f * ey;
+        st.heading_rad = p.psi;
+        st.z_m = p.z;
+        st.grade = sg.dz_m / sg.length_m;
+        st.banking_rad = sg.banking_rad;
+        st.width_left_m = sg.width_left_m;
+        st.width_right_m = sg.width_right_m;
+        st.grip_factor = sg.grip;
+        stations.push(st);
+    }
+    Ok(Track {
+        name: spec.name.clone(),
+        source: file.to_string(),
+        closed: spec.closed,
+        length_m: total,
+        stations,
+        sectors_m: sectors,
+        start_speed_mps: start_speed,
+        raceline_length_m: None,
+        centreline_length_m: None,
+    })
+}
