@@ -154,14 +154,47 @@ pub fn polyline_length(pts: &[[f64; 2]], closed: bool) -> f64 {
         .sum()
 }
 
-/// The first pair of non-adjacent polyline segments that cross, as indices
-/// of their first points (segment `i` runs from point `i` to `i+1`).
+/// The first self-crossing that is not a bridge: two segments that cross
+/// closer than `min_separation_m` apart along the line, or at less than
+/// `min_angle_deg`, fold the line back on itself (points out of order),
+/// whereas a clean crossing of far-apart parts of the lap at a real angle is
+/// an over- or underpass (Suzuka's figure-eight) and is allowed.
+pub fn find_bad_crossing(
+    pts: &[[f64; 2]],
+    closed: bool,
+    min_separation_m: f64,
+    min_angle_deg: f64,
+) -> Option<(usize, usize)> {
+    let n = pts.len();
+    let mut s = vec![0.0; n + 1];
+    for i in 0..n {
+        let (a, b) = (pts[i], pts[(i + 1) % n]);
+        s[i + 1] = s[i] + (b[0] - a[0]).hypot(b[1] - a[1]);
+    }
+    let total = if closed { s[n] } else { s[n - 1] };
+    find_self_crossings(pts, closed).into_iter().find(|&(i, j)| {
+        let mut sep = (s[j] - s[i]).abs();
+        if closed {
+            sep = sep.min(total - sep);
+        }
+        let dir = |k: usize| {
+            let (a, b) = (pts[k], pts[(k + 1) % n]);
+            (b[1] - a[1]).atan2(b[0] - a[0])
+        };
+        let mut ang = (dir(i) - dir(j)).abs() % std::f64::consts::PI;
+        ang = ang.min(std::f64::consts::PI - ang);
+        sep < min_separation_m || ang.to_degrees() < min_angle_deg
+    })
+}
+
+/// All pairs of non-adjacent polyline segments that cross, as indices of
+/// their first points (segment `i` runs from point `i` to `i+1`), sorted.
 /// Uses a uniform grid so a 2000-point line is checked in milliseconds.
-pub fn find_self_crossing(pts: &[[f64; 2]], closed: bool) -> Option<(usize, usize)> {
+pub fn find_self_crossings(pts: &[[f64; 2]], closed: bool) -> Vec<(usize, usize)> {
     let n = pts.len();
     let nseg = if closed { n } else { n.saturating_sub(1) };
     if nseg < 3 {
-        return None;
+        return Vec::new();
     }
     let seg = |i: usize| (pts[i], pts[(i + 1) % n]);
     let (mut xmin, mut ymin, mut xmax, mut ymax) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
@@ -193,7 +226,7 @@ pub fn find_self_crossing(pts: &[[f64; 2]], closed: bool) -> Option<(usize, usiz
             }
         }
     }
-    let mut best: Option<(usize, usize)> = None;
+    let mut found: Vec<(usize, usize)> = Vec::new();
     for list in grid.values() {
         for (k, &i) in list.iter().enumerate() {
             for &j in &list[k + 1..] {
@@ -204,13 +237,15 @@ pub fn find_self_crossing(pts: &[[f64; 2]], closed: bool) -> Option<(usize, usiz
                 }
                 let (a, b) = seg(i);
                 let (c, d) = seg(j);
-                if segments_cross(a, b, c, d) && best.is_none_or(|bb| (i, j) < bb) {
-                    best = Some((i, j));
+                if segments_cross(a, b, c, d) {
+                    found.push((i, j));
                 }
             }
         }
     }
-    best
+    found.sort_unstable();
+    found.dedup();
+    found
 }
 
 fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {

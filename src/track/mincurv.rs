@@ -38,8 +38,10 @@ use super::numeric::SymBand;
 
 /// Outer re-linearisation iterations at most.
 pub const MAX_OUTER_ITERATIONS: usize = 8;
-/// Active-set iterations at most per QP.
-pub const MAX_ACTIVE_SET_ITERATIONS: usize = 200;
+/// Primal-dual active-set iterations before the primal method takes over.
+pub const PDAS_ITERATIONS: usize = 30;
+/// Primal active-set iterations at most per QP.
+pub const MAX_ACTIVE_SET_ITERATIONS: usize = 20_000;
 
 /// Result of the optimisation.
 #[derive(Debug, Clone)]
@@ -180,79 +182,156 @@ fn assemble(p: &[[f64; 2]], nrm: &[[f64; 2]], alpha0: &[f64], closed: bool) -> (
     (h, f)
 }
 
-/// `min 1/2 x^T H x + f^T x, lo <= x <= hi` by primal-dual active sets.
-/// Returns the solution and whether the active set converged (if not, the
-/// last iterate is clamped to the bounds).
-fn box_qp(h: &Penta, f: &[f64], lo: &[f64], hi: &[f64], closed: bool, x0: &[f64]) -> (Vec<f64>, bool) {
+/// Solve the equality-constrained subproblem: `x_i` fixed to `bound_i` on
+/// the working set, `H x + f = 0` on the free rows.
+fn solve_fixed(h: &Penta, f: &[f64], fixed: &[Option<f64>], closed: bool) -> Option<Vec<f64>> {
     let n = h.n;
-    // 0 free, 1 at the upper bound, -1 at the lower bound.
-    let mut state = vec![0i8; n];
+    let mut a = if closed {
+        SymBand::new_cyclic(n, 2)
+    } else {
+        SymBand::new(n, 2)
+    };
+    let mut rhs = vec![0.0; n];
     for i in 0..n {
-        if x0[i] >= hi[i] {
-            state[i] = 1;
-        } else if x0[i] <= lo[i] {
-            state[i] = -1;
+        if let Some(v) = fixed[i] {
+            a.add(i, i, 1.0);
+            rhs[i] = v;
+            continue;
+        }
+        rhs[i] = -f[i];
+        for d in -2..=2isize {
+            let Some(j) = h.neighbour(i, d) else { continue };
+            let hij = h.rows[i][(d + 2) as usize];
+            match fixed[j] {
+                Some(v) => rhs[i] -= hij * v,
+                // Each free pair once (the band stores both triangles in one entry).
+                None if d >= 0 => a.add(i, j, hij),
+                None => {}
+            }
         }
     }
+    a.factor().map(|ch| ch.solve(&rhs))
+}
+
+/// `min 1/2 x^T H x + f^T x, lo <= x <= hi`.
+///
+/// First the primal-dual active-set method (Hintermüller, Ito & Kunisch
+/// 2003), which usually identifies the optimal active set in a few
+/// iterations; if it has not settled after [`PDAS_ITERATIONS`], a primal
+/// active-set method (Nocedal & Wright, "Numerical Optimization",
+/// Algorithm 16.3), which decreases the objective monotonically, finishes
+/// from the clamped iterate. Every iteration is one banded solve. Returns
+/// the solution and whether the KKT conditions were met.
+fn box_qp(h: &Penta, f: &[f64], lo: &[f64], hi: &[f64], closed: bool, x0: &[f64]) -> (Vec<f64>, bool) {
+    let n = h.n;
+    let mut fixed: Vec<Option<f64>> = (0..n)
+        .map(|i| {
+            if x0[i] >= hi[i] {
+                Some(hi[i])
+            } else if x0[i] <= lo[i] {
+                Some(lo[i])
+            } else {
+                None
+            }
+        })
+        .collect();
     let c = h.rows.iter().map(|r| r[2]).sum::<f64>() / n as f64;
     let mut x = x0.to_vec();
-    for _ in 0..MAX_ACTIVE_SET_ITERATIONS {
-        let fixed = |i: usize, st: &[i8]| match st[i] {
-            1 => Some(hi[i]),
-            -1 => Some(lo[i]),
-            _ => None,
-        };
-        let mut a = if closed {
-            SymBand::new_cyclic(n, 2)
-        } else {
-            SymBand::new(n, 2)
-        };
-        let mut rhs = vec![0.0; n];
-        for i in 0..n {
-            if let Some(v) = fixed(i, &state) {
-                a.add(i, i, 1.0);
-                rhs[i] = v;
-                continue;
-            }
-            rhs[i] = -f[i];
-            for d in -2..=2isize {
-                let Some(j) = h.neighbour(i, d) else { continue };
-                let hij = h.rows[i][(d + 2) as usize];
-                match fixed(j, &state) {
-                    Some(v) => rhs[i] -= hij * v,
-                    // Each free pair is added once (j >= i in the loop over d > 0).
-                    None if d >= 0 => a.add(i, j, hij),
-                    None => {}
-                }
-            }
-        }
-        let Some(ch) = a.factor() else {
+    for _ in 0..PDAS_ITERATIONS {
+        let Some(sol) = solve_fixed(h, f, &fixed, closed) else {
             break;
         };
-        x = ch.solve(&rhs);
+        x = sol;
         let hx = h.mul(&x);
         let mut changed = false;
         for i in 0..n {
-            let lambda = -(hx[i] + f[i]);
-            let lam = if state[i] == 0 { 0.0 } else { lambda };
+            let lam = if fixed[i].is_some() { -(hx[i] + f[i]) } else { 0.0 };
             let new = if lam + c * (x[i] - hi[i]) > 0.0 {
-                1
+                Some(hi[i])
             } else if lam + c * (x[i] - lo[i]) < 0.0 {
-                -1
+                Some(lo[i])
             } else {
-                0
+                None
             };
-            if new != state[i] {
+            if new != fixed[i] {
                 changed = true;
-                state[i] = new;
+                fixed[i] = new;
             }
         }
         if !changed {
             return (x, true);
         }
     }
+    // Primal active set from a feasible start.
+    let tol = 1e-12 * c.max(1e-300);
     for i in 0..n {
         x[i] = x[i].clamp(lo[i], hi[i]);
+        fixed[i] = if x[i] >= hi[i] {
+            Some(hi[i])
+        } else if x[i] <= lo[i] {
+            Some(lo[i])
+        } else {
+            None
+        };
+    }
+    for _ in 0..MAX_ACTIVE_SET_ITERATIONS {
+        let Some(target) = solve_fixed(h, f, &fixed, closed) else {
+            break;
+        };
+        let step: Vec<f64> = target.iter().zip(&x).map(|(t, v)| t - v).collect();
+        let moved = step.iter().any(|d| d.abs() > 1e-9);
+        if !moved {
+            // Stationary on the working set: release the bound with the
+            // most wrongly signed multiplier, or stop at the optimum.
+            let g: Vec<f64> = h.mul(&x).iter().zip(f).map(|(a, b)| a + b).collect();
+            let mut worst = (tol, None);
+            for i in 0..n {
+                let Some(v) = fixed[i] else { continue };
+                // At the upper bound the gradient must be <= 0, at the lower >= 0.
+                let viol = if v == hi[i] && v != lo[i] {
+                    g[i]
+                } else if v == lo[i] && v != hi[i] {
+                    -g[i]
+                } else {
+                    0.0
+                };
+                if viol > worst.0 {
+                    worst = (viol, Some(i));
+                }
+            }
+            match worst.1 {
+                Some(i) => fixed[i] = None,
+                None => return (x, true),
+            }
+            continue;
+        }
+        // Longest feasible step along `step`, up to 1.
+        let mut alpha = 1.0f64;
+        let mut block = None;
+        for i in 0..n {
+            if fixed[i].is_some() {
+                continue;
+            }
+            let d = step[i];
+            let room = if d > 0.0 {
+                (hi[i] - x[i]) / d
+            } else if d < 0.0 {
+                (lo[i] - x[i]) / d
+            } else {
+                f64::INFINITY
+            };
+            if room < alpha {
+                alpha = room.max(0.0);
+                block = Some(i);
+            }
+        }
+        for i in 0..n {
+            x[i] = (x[i] + alpha * step[i]).clamp(lo[i], hi[i]);
+        }
+        if let Some(i) = block {
+            fixed[i] = Some(if step[i] > 0.0 { hi[i] } else { lo[i] });
+            x[i] = fixed[i].unwrap_or(x[i]);
+        }
     }
     (x, false)
 }

@@ -113,13 +113,14 @@ pub fn parse(file: &str, text: &str, ncols: usize) -> Result<Points, InputError>
     let median = spacing[spacing.len() / 2];
     let (a, b) = (xy[0], xy[xy.len() - 1]);
     let closed = (a[0] - b[0]).hypot(a[1] - b[1]) <= 3.0 * median.max(1e-9);
-    if let Some((i, j)) = geometry::find_self_crossing(&xy, closed) {
+    if let Some((i, j)) = geometry::find_bad_crossing(&xy, closed, 200.0, 20.0) {
         let n = xy.len();
         return Err(InputError::new(
             file,
             format!("rows {}-{}", rows[i], rows[(i + 1) % n]),
             format!(
-                "the line crosses itself (the segment between these rows crosses rows {}-{})",
+                "the line crosses itself (the segment between these rows crosses rows {}-{}, \
+                 too close along the line or too shallow to be a bridge)",
                 rows[j],
                 rows[(j + 1) % n]
             ),
