@@ -217,9 +217,10 @@ pub fn import(file: &str, text: &str, source: CurvatureSource) -> Result<Track, 
     let closed = closed.unwrap_or(true);
     let s0 = samples[0].s;
     let s_end = samples[samples.len() - 1].s - s0;
-    let mut steps: Vec<f64> = samples
+    let pos_axis = distance_axis(&samples, s0);
+    let mut steps: Vec<f64> = pos_axis
         .windows(2)
-        .map(|w| w[1].s - w[0].s)
+        .map(|w| w[1] - w[0])
         .filter(|d| *d > 0.0)
         .collect();
     steps.sort_by(f64::total_cmp);
@@ -239,7 +240,7 @@ pub fn import(file: &str, text: &str, source: CurvatureSource) -> Result<Track, 
     let sign = if mirror { -1.0 } else { 1.0 };
     let sigma = CURVATURE_SIGMA_M;
     let reach = 3.0 * sigma;
-    let pos: Vec<f64> = samples.iter().map(|p| p.s - s0).collect();
+    let pos = pos_axis;
     // Index range of samples within `reach` of `s` (with wrap-around for
     // closed laps handled by evaluating the shifted copies).
     let mut kappa = vec![0.0; count];
@@ -339,6 +340,32 @@ pub fn import(file: &str, text: &str, source: CurvatureSource) -> Result<Track, 
         t.start_speed_mps = samples[0].v;
     }
     Ok(t)
+}
+
+/// Distance of each sample from the first [m]: `integral v dt` on the
+/// uniform time base (trapezoidal), scaled to the logged distance covered.
+/// The logged `Distance` channel is rounded (whole metres, or 1 m steps of
+/// a km column) and in the shipped Paul Ricard log runs up to ~20 % ahead
+/// of speed x time through corners, which would bend the lap by 10 % more
+/// than a full turn; speed, yaw rate and lateral acceleration are sampled
+/// together, so their own time base keeps `kappa` consistent with the
+/// distance it is integrated over. Falls back to the logged distance when
+/// the car never moves.
+fn distance_axis(samples: &[Sample], s0: f64) -> Vec<f64> {
+    let span = samples[samples.len() - 1].s - s0;
+    let mut cum = Vec::with_capacity(samples.len());
+    let mut acc = 0.0;
+    for (i, p) in samples.iter().enumerate() {
+        if i > 0 {
+            acc += 0.5 * (samples[i - 1].v + p.v);
+        }
+        cum.push(acc);
+    }
+    if acc > 0.0 && span > 0.0 {
+        cum.iter().map(|c| c / acc * span).collect()
+    } else {
+        samples.iter().map(|p| p.s - s0).collect()
+    }
 }
 
 fn fill_gaps(v: &mut [f64]) {
