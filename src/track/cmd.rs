@@ -28,7 +28,9 @@ pub struct TrackInfo {
     pub length_m: f64,
     pub closed: bool,
     pub corners: usize,
-    pub min_radius_m: f64,
+    /// Tightest radius of the driven line [m]; `None` when it never bends
+    /// tighter than 100 km.
+    pub min_radius_m: Option<f64>,
     pub sectors_m: Vec<f64>,
     pub raceline_length_m: Option<f64>,
     pub centreline_length_m: Option<f64>,
@@ -41,11 +43,13 @@ pub struct TrackInfo {
 /// was computed for.
 pub fn summarise(t: &Track, vehicle_width_m: f64) -> TrackInfo {
     let corners = find_corners(&t.stations).len();
-    let min_radius_m = t
-        .stations
-        .iter()
-        .map(|s| 1.0 / s.curvature_per_m.abs().max(1e-12))
-        .fold(f64::INFINITY, f64::min);
+    let min_radius_m = Some(
+        t.stations
+            .iter()
+            .map(|s| 1.0 / s.curvature_per_m.abs().max(1e-12))
+            .fold(f64::INFINITY, f64::min),
+    )
+    .filter(|r| *r < 1e5);
     let width_use = t.raceline_length_m.map(|_| {
         let half = vehicle_width_m / 2.0;
         let n = t.stations.len().max(1) as f64;
@@ -116,7 +120,14 @@ pub fn info(track: &Path, car: Option<&Path>, json: bool) -> Result<String, Erro
         let _ = writeln!(s, "  start speed   {:.1} m/s", v);
     }
     let _ = writeln!(s, "  corners       {}", i.corners);
-    let _ = writeln!(s, "  tightest      R {:.1} m", i.min_radius_m);
+    match i.min_radius_m {
+        Some(r) => {
+            let _ = writeln!(s, "  tightest      R {r:.1} m");
+        }
+        None => {
+            let _ = writeln!(s, "  tightest      straight");
+        }
+    }
     if i.sectors_m.is_empty() {
         let _ = writeln!(s, "  sectors       1");
     } else {

@@ -8,10 +8,14 @@ use super::numeric::{CubicSpline, whittaker, whittaker_lambda};
 
 /// Spacing of the intermediate uniform resampling used for smoothing [m].
 pub const SMOOTHING_SPACING_M: f64 = 1.0;
-/// Default half-power wavelength of the positional smoothing [m]: point
-/// noise with a wavelength below this is removed; corners (wavelengths of
-/// tens of metres and more) are kept.
-pub const DEFAULT_SMOOTHING_CUTOFF_M: f64 = 12.0;
+/// Default half-power wavelength of the positional smoothing [m]. Point
+/// noise of +-5 cm every 2 m would swing raw curvature by more than half of
+/// 1/R on a 50 m circle; with 30 m the error stays under 3 % (a test), while
+/// a 15 m hairpin given every 5 m keeps its radius to about 5 % (position
+/// smoothing barely moves features that are long compared with the cutoff;
+/// curvature is its second derivative, so short-wavelength noise is what
+/// it removes).
+pub const DEFAULT_SMOOTHING_CUTOFF_M: f64 = 30.0;
 
 /// A smooth driven line sampled at uniform arc length.
 #[derive(Debug, Clone)]
