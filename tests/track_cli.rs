@@ -48,7 +48,15 @@ fn cars() -> PathBuf {
 fn info_json_has_the_documented_keys() {
     let out = cmd::info(Path::new("club"), None, true).unwrap();
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    for k in ["name", "length_m", "closed", "corners", "min_radius_m", "sectors_m", "raceline_length_m"] {
+    for k in [
+        "name",
+        "length_m",
+        "closed",
+        "corners",
+        "min_radius_m",
+        "sectors_m",
+        "raceline_length_m",
+    ] {
         assert!(v.get(k).is_some(), "missing {k}: {out}");
     }
     assert_eq!(v["name"], "apex club circuit");
@@ -57,12 +65,16 @@ fn info_json_has_the_documented_keys() {
     assert_eq!(v["sectors_m"].as_array().unwrap().len(), 2);
     assert!((v["min_radius_m"].as_f64().unwrap() - 15.0).abs() < 0.01);
     let acc: serde_json::Value =
-        serde_json::from_str(&cmd::info(Path::new("embedded:acceleration"), None, true).unwrap()).unwrap();
+        serde_json::from_str(&cmd::info(Path::new("embedded:acceleration"), None, true).unwrap())
+            .unwrap();
     assert!(acc["min_radius_m"].is_null(), "a straight has no radius");
     assert_eq!(acc["corners"], 0);
     assert_eq!(acc["start_speed_mps"], 0.0);
     let text = cmd::info(Path::new("skidpad"), None, false).unwrap();
-    assert!(text.contains("FS skidpad") && text.contains("closed circuit"), "{text}");
+    assert!(
+        text.contains("FS skidpad") && text.contains("closed circuit"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -134,7 +146,11 @@ fn export_writes_the_driven_line_atomically_and_refuses_to_overwrite() {
     assert!(matches!(e, apex::Error::Exists { .. }), "{e}");
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
     cmd::export(Path::new("club"), &out, true, None).unwrap();
-    assert!(std::fs::read_to_string(&out).unwrap().starts_with("# x_m,y_m,w_tr"));
+    assert!(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .starts_with("# x_m,y_m,w_tr")
+    );
     // No temporary files are left behind.
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
     let _ = std::fs::remove_dir_all(dir);
@@ -156,7 +172,11 @@ fn an_exported_line_reimports_with_its_shape() {
     std::fs::write(&f, csv).unwrap();
     let back = track::load(&f, &Default::default()).unwrap();
     assert!(back.closed);
-    assert!((back.length_m / t.length_m - 1.0).abs() < 0.002, "{}", back.length_m);
+    assert!(
+        (back.length_m / t.length_m - 1.0).abs() < 0.002,
+        "{}",
+        back.length_m
+    );
     let rmin = back
         .stations
         .iter()
@@ -169,7 +189,11 @@ fn an_exported_line_reimports_with_its_shape() {
     );
     let out = dir.join("again.csv");
     cmd::export(&f, &out, false, None).unwrap();
-    assert!(std::fs::read_to_string(&out).unwrap().starts_with("# x_m,y_m\n"));
+    assert!(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .starts_with("# x_m,y_m\n")
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -201,7 +225,12 @@ fn the_binary_runs_track_info_and_exits_2_on_bad_input() {
             .arg(&exported)
             .output()
             .unwrap();
-        assert_eq!(o.status.success(), expect_ok, "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(
+            o.status.success(),
+            expect_ok,
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -26,7 +26,10 @@ fn a_bad_number_names_its_row() {
     rows[811] = "12.5,abc,5.0,5.0".to_string();
     let e = parse("bad.csv", &rows).unwrap_err();
     assert_eq!((e.file.as_str(), e.place.as_str()), ("bad.csv", "row 812"));
-    assert!(e.message.contains("y_m") && e.message.contains("abc"), "{e}");
+    assert!(
+        e.message.contains("y_m") && e.message.contains("abc"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -45,7 +48,10 @@ fn non_finite_negative_width_short_and_missing_columns_are_rejected() {
     rows[17] = rows[17].replace(",5.0,5.0", ",-1.5,5.0");
     let e = parse("neg.csv", &rows).unwrap_err();
     assert_eq!(e.place, "row 18");
-    assert!(e.message.contains("w_tr_right_m") && e.message.contains("negative"), "{e}");
+    assert!(
+        e.message.contains("w_tr_right_m") && e.message.contains("negative"),
+        "{e}"
+    );
 
     let mut rows = centreline(100);
     rows[30] = "1.0,2.0".to_string();
@@ -84,7 +90,11 @@ fn a_figure_eight_crossing_at_a_bridge_is_allowed() {
     let mut rows = vec!["# x_m,y_m".to_string()];
     for i in 0..600 {
         let t = i as f64 / 600.0 * 2.0 * PI;
-        rows.push(format!("{:.4},{:.4}", 200.0 * t.sin(), 200.0 * t.sin() * t.cos()));
+        rows.push(format!(
+            "{:.4},{:.4}",
+            200.0 * t.sin(),
+            200.0 * t.sin() * t.cos()
+        ));
     }
     let t = parse("eight.csv", &rows).unwrap();
     assert!(t.closed);
@@ -92,7 +102,8 @@ fn a_figure_eight_crossing_at_a_bridge_is_allowed() {
 
 #[test]
 fn unknown_files_and_openlap_errors_are_input_errors() {
-    let e = track::from_text("notes.csv", "hello,world\n1,2\n", &LoadOptions::default()).unwrap_err();
+    let e =
+        track::from_text("notes.csv", "hello,world\n1,2\n", &LoadOptions::default()).unwrap_err();
     assert!(e.message.contains("unknown track file"), "{e}");
     let head = "Format,OpenTRACK\nName,X\nConfig,Open\nDistance,Speed,Yaw Velocity,Lateral Acceleration,Elevation,Banking,Grip Factor,Sector\nm,km/h,deg/s,G,m,deg,,\n";
     let e = track::from_text(
@@ -128,11 +139,18 @@ fn truncated_and_garbled_files_never_panic() {
             "Format,OpenTRACK\nName,X\nConfig,Closed\nDistance,Speed,Yaw Velocity,Lateral Acceleration,Elevation,Banking,Grip Factor,Sector\nm,km/h,deg/s,G,m,deg,,\n",
         );
         for i in 0..300 {
-            s.push_str(&format!("{i},80,{:.2},0.5,100,0,1,1\n", 10.0 * (i as f64 / 30.0).sin()));
+            s.push_str(&format!(
+                "{i},80,{:.2},0.5,100,0,1,1\n",
+                10.0 * (i as f64 / 30.0).sin()
+            ));
         }
         s
     };
-    for (name, text) in [("t.csv", csv.as_str()), ("t.toml", toml), ("l.csv", log.as_str())] {
+    for (name, text) in [
+        ("t.csv", csv.as_str()),
+        ("t.toml", toml),
+        ("l.csv", log.as_str()),
+    ] {
         let bytes = text.as_bytes();
         for cut in (0..bytes.len()).step_by(bytes.len() / 97 + 1) {
             let part = String::from_utf8_lossy(&bytes[..cut]).into_owned();
@@ -155,12 +173,18 @@ fn point_noise_does_not_make_curvature_spikes() {
     let mut rows = vec!["# x_m,y_m".to_string()];
     let mut seed = 12345u64;
     let mut noise = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 0.1
     };
     for i in 0..n {
         let t = i as f64 / n as f64 * 2.0 * PI;
-        rows.push(format!("{:.4},{:.4}", 50.0 * t.cos() + noise(), 50.0 * t.sin() + noise()));
+        rows.push(format!(
+            "{:.4},{:.4}",
+            50.0 * t.cos() + noise(),
+            50.0 * t.sin() + noise()
+        ));
     }
     let t = parse("noisy.csv", &rows).unwrap();
     assert!(t.closed);

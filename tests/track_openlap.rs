@@ -36,7 +36,9 @@ fn turning_rad(t: &Track) -> f64 {
 
 #[test]
 fn paul_ricard_imports_as_a_closed_lap_that_turns_once() {
-    let Some(p) = data("paul-ricard.csv") else { return };
+    let Some(p) = data("paul-ricard.csv") else {
+        return;
+    };
     for src in [CurvatureSource::YawRate, CurvatureSource::LateralAccel] {
         let t = load(&p, src);
         assert_eq!(t.name, "Paul Ricard");
@@ -49,7 +51,8 @@ fn paul_ricard_imports_as_a_closed_lap_that_turns_once() {
         // accelerometer also picks up g sin(roll) in corners, so allow 6 %
         // (the logged yaw rate integrated over time alone gives 1.035).
         let rev = turning_rad(&t) / (2.0 * std::f64::consts::PI);
-        eprintln!("{src:?}: {rev} revolutions");assert!((rev.abs() - 1.0).abs() < 0.06, "{src:?}: {rev} revolutions");
+        eprintln!("{src:?}: {rev} revolutions");
+        assert!((rev.abs() - 1.0).abs() < 0.06, "{src:?}: {rev} revolutions");
         // The drawn map closes (the residual is spread along the lap).
         let (a, b) = (t.stations[0], t.stations[t.stations.len() - 1]);
         assert!((a.x_m - b.x_m).hypot(a.y_m - b.y_m) < 5.0);
@@ -59,7 +62,9 @@ fn paul_ricard_imports_as_a_closed_lap_that_turns_once() {
 
 #[test]
 fn yaw_rate_and_lateral_acceleration_agree_on_the_corners() {
-    let Some(p) = data("paul-ricard.csv") else { return };
+    let Some(p) = data("paul-ricard.csv") else {
+        return;
+    };
     let a = load(&p, CurvatureSource::YawRate);
     let b = load(&p, CurvatureSource::LateralAccel);
     assert_eq!(a.stations.len(), b.stations.len());
@@ -78,7 +83,9 @@ fn yaw_rate_and_lateral_acceleration_agree_on_the_corners() {
 
 #[test]
 fn portaria_hill_climb_is_open_from_rest_and_climbs() {
-    let Some(p) = data("portaria-hillclimb.csv") else { return };
+    let Some(p) = data("portaria-hillclimb.csv") else {
+        return;
+    };
     let t = load(&p, CurvatureSource::YawRate);
     assert_eq!(t.name, "Portaria");
     assert!(!t.closed);
@@ -93,7 +100,11 @@ fn portaria_hill_climb_is_open_from_rest_and_climbs() {
     let from_grade: f64 = t.stations.iter().map(|s| s.grade * ds).sum();
     assert!((from_grade - rise).abs() < 3.0, "{from_grade} vs {rise}");
     // Standing-start samples (v = 0 with a yaw-rate offset) give no spike.
-    let kmax = t.stations.iter().map(|s| s.curvature_per_m.abs()).fold(0.0, f64::max);
+    let kmax = t
+        .stations
+        .iter()
+        .map(|s| s.curvature_per_m.abs())
+        .fold(0.0, f64::max);
     assert!(kmax < 1.0 / 5.0, "curvature spike {kmax}");
 }
 
@@ -139,7 +150,14 @@ fn curvature_source_selects_yaw_rate_or_lateral_acceleration() {
 fn a_closed_constant_radius_log_draws_a_circle() {
     // 2 pi * 50 m at 20 m/s and r = v / R = 0.4 rad/s.
     let circumference = 2.0 * std::f64::consts::PI * 50.0;
-    let text = synthetic("Closed", 20.0, 0.4f64.to_degrees(), 0.0, circumference, false);
+    let text = synthetic(
+        "Closed",
+        20.0,
+        0.4f64.to_degrees(),
+        0.0,
+        circumference,
+        false,
+    );
     let t = track::openlap::import("circle.csv", &text, CurvatureSource::YawRate).unwrap();
     assert!(t.closed);
     assert!((t.length_m - circumference).abs() < 1.1);

@@ -24,7 +24,10 @@ fn skidpad_arcs_have_curvature_one_over_r_and_lie_on_the_circle() {
     assert!(t.closed);
     assert!((t.length_m - 2.0 * 2.0 * PI * r).abs() < 1e-6);
     assert_eq!(t.sectors_m.len(), 1);
-    assert!((t.sectors_m[0] - t.length_m / 2.0).abs() < 0.01, "one timed lap per side");
+    assert!(
+        (t.sectors_m[0] - t.length_m / 2.0).abs() < 0.01,
+        "one timed lap per side"
+    );
     for (i, s) in t.stations.iter().enumerate() {
         assert!(
             (s.curvature_per_m.abs() * r - 1.0).abs() < 1e-3,
@@ -43,17 +46,32 @@ fn skidpad_arcs_have_curvature_one_over_r_and_lie_on_the_circle() {
         assert!((rr / r - 1.0).abs() < 1e-3, "station {i}: radius {rr}");
     }
     // 3 m lane: 1.5 m either side of the driven line.
-    assert!(t.stations.iter().all(|s| s.width_left_m == 1.5 && s.width_right_m == 1.5));
+    assert!(
+        t.stations
+            .iter()
+            .all(|s| s.width_left_m == 1.5 && s.width_right_m == 1.5)
+    );
 }
 
 #[test]
 fn club_circuit_arcs_match_their_radius() {
     let t = track::default_track();
-    for (r, count_min) in [(15.0, 40), (50.0, 70), (40.0, 20), (45.0, 60), (220.0, 280), (80.0, 80)] {
+    for (r, count_min) in [
+        (15.0, 40),
+        (50.0, 70),
+        (40.0, 20),
+        (45.0, 60),
+        (220.0, 280),
+        (80.0, 80),
+    ] {
         let on_arc: Vec<usize> = (0..t.stations.len())
             .filter(|&i| (t.stations[i].curvature_per_m.abs() * r - 1.0).abs() < 1e-3)
             .collect();
-        assert!(on_arc.len() >= count_min, "R {r}: {} stations", on_arc.len());
+        assert!(
+            on_arc.len() >= count_min,
+            "R {r}: {} stations",
+            on_arc.len()
+        );
         // Interior arc stations: the drawn geometry has that radius.
         let mut checked = 0;
         for &i in &on_arc {
@@ -109,7 +127,11 @@ to_curvature_per_m = 0.03
         assert!((s.curvature_per_m - want).abs() < 1e-12, "s {}", s.s_m);
     }
     // Heading is the integral of curvature: L / (2R) after the first clothoid.
-    let at70 = t.stations.iter().find(|s| (s.s_m - 70.0).abs() < 1e-9).unwrap();
+    let at70 = t
+        .stations
+        .iter()
+        .find(|s| (s.s_m - 70.0).abs() < 1e-9)
+        .unwrap();
     assert!((at70.heading_rad + 60.0 / 100.0).abs() < 1e-12);
     // Position: compare with an independent fine midpoint integration of
     // psi(s) = -s^2 / (2 R L) from the end of the straight.
@@ -188,21 +210,40 @@ fn a_closed_track_must_close_and_the_error_says_by_how_much() {
 fn segment_errors_name_the_key_and_the_allowed_range() {
     let base = SQUARE.replace("STRAIGHT", "100.0").replace("ANGLE", "90.0");
     let cases = [
-        (base.replacen("radius_m = 20.0\nangle_deg = 90.0", "x", 1), "line"),
-        (base.replacen("radius_m = 20.0", "radius_m = -3.0", 1), "segment[2].radius_m"),
-        (base.replacen("direction = \"left\"", "direction = \"up\"", 1), "segment[2].direction"),
-        (base.replacen("type = \"arc\"", "type = \"spiral\"", 1), "segment[2].type"),
+        (
+            base.replacen("radius_m = 20.0\nangle_deg = 90.0", "x", 1),
+            "line",
+        ),
+        (
+            base.replacen("radius_m = 20.0", "radius_m = -3.0", 1),
+            "segment[2].radius_m",
+        ),
+        (
+            base.replacen("direction = \"left\"", "direction = \"up\"", 1),
+            "segment[2].direction",
+        ),
+        (
+            base.replacen("type = \"arc\"", "type = \"spiral\"", 1),
+            "segment[2].type",
+        ),
         (
             base.replacen("length_m = 100.0", "length_m = 100.0\nwidth_m = -2.0", 1),
             "segment[1].width_m",
         ),
-        (base.replacen("closed = true", "closed = true\nlength_km = 3", 1), "line"),
+        (
+            base.replacen("closed = true", "closed = true\nlength_km = 3", 1),
+            "line",
+        ),
         (
             base.replacen("closed = true", "closed = true\nstart_speed_mps = 10.0", 1),
             "start_speed_mps",
         ),
         (
-            base.replacen("length_m = 100.0", "length_m = 100.0\nelevation_change_m = 3.0", 1),
+            base.replacen(
+                "length_m = 100.0",
+                "length_m = 100.0\nelevation_change_m = 3.0",
+                1,
+            ),
             "segment",
         ),
     ];
@@ -247,13 +288,21 @@ sector_start = true
     let t = segments::parse("hill.toml", text).unwrap();
     assert_eq!(t.start_speed_mps, 12.0);
     assert_eq!(t.sectors_m, vec![100.0, 150.0]);
-    let near = |s0: f64| *t.stations.iter().min_by(|a, b| (a.s_m - s0).abs().total_cmp(&(b.s_m - s0).abs())).unwrap();
+    let near = |s0: f64| {
+        *t.stations
+            .iter()
+            .min_by(|a, b| (a.s_m - s0).abs().total_cmp(&(b.s_m - s0).abs()))
+            .unwrap()
+    };
     let a = near(50.0);
     assert!((a.grade - 0.05).abs() < 1e-12 && (a.z_m - (100.0 + 0.05 * a.s_m)).abs() < 1e-9);
     let b = near(130.0);
     assert!((b.z_m - 105.0).abs() < 1e-9 && b.grade == 0.0);
     assert!((b.banking_rad + 4f64.to_radians()).abs() < 1e-12);
-    assert_eq!((b.grip_factor, b.width_left_m, b.width_right_m), (0.8, 3.0, 5.0));
+    assert_eq!(
+        (b.grip_factor, b.width_left_m, b.width_right_m),
+        (0.8, 3.0, 5.0)
+    );
     assert!((b.curvature_per_m + 0.01).abs() < 1e-12);
 }
 
@@ -270,16 +319,26 @@ fn turn_deg(t: &Track, a: usize, b: usize) -> f64 {
 #[test]
 fn club_circuit_has_a_hairpin_a_fast_sweeper_a_chicane_and_long_straights() {
     let t = track::default_track();
-    assert_eq!(t, track::embedded("club").unwrap(), "the default is the club circuit");
+    assert_eq!(
+        t,
+        track::embedded("club").unwrap(),
+        "the default is the club circuit"
+    );
     assert!(t.closed);
     assert!(t.length_m > 3000.0 && t.length_m < 4000.0, "{}", t.length_m);
     let corners = find_corners(&t.stations);
     // Hairpin: turns 150 deg or more at a radius under 25 m.
-    assert!(corners.iter().any(|c| c.min_radius_m < 25.0
-        && turn_deg(&t, c.start_idx, c.end_idx).abs() >= 150.0));
+    assert!(
+        corners
+            .iter()
+            .any(|c| c.min_radius_m < 25.0 && turn_deg(&t, c.start_idx, c.end_idx).abs() >= 150.0)
+    );
     // Fast sweeper: a corner of radius 150 m or more turning at least 60 deg.
-    assert!(corners.iter().any(|c| c.min_radius_m >= 150.0
-        && turn_deg(&t, c.start_idx, c.end_idx).abs() >= 60.0));
+    assert!(
+        corners
+            .iter()
+            .any(|c| c.min_radius_m >= 150.0 && turn_deg(&t, c.start_idx, c.end_idx).abs() >= 60.0)
+    );
     // Chicane: consecutive corners of opposite direction less than 30 m apart.
     assert!(corners.windows(2).any(|w| w[0].sign != w[1].sign
         && t.stations[w[1].start_idx].s_m - t.stations[w[0].end_idx].s_m < 30.0));
@@ -296,7 +355,10 @@ fn club_circuit_has_a_hairpin_a_fast_sweeper_a_chicane_and_long_straights() {
             _ => {}
         }
     }
-    assert!(runs.iter().filter(|&&l| l >= 750.0).count() >= 2, "{runs:?}");
+    assert!(
+        runs.iter().filter(|&&l| l >= 750.0).count() >= 2,
+        "{runs:?}"
+    );
     // The lap turns once anticlockwise and its elevation closes.
     // Turning number of the drawn polygon (chord directions, wrapping).
     let n = t.stations.len();
@@ -332,7 +394,11 @@ fn acceleration_and_autocross_follow_the_formula_student_rules() {
     assert!((ax.length_m - 1000.0).abs() < 100.0, "{}", ax.length_m);
     // Hairpins no tighter than 9 m outside diameter (driven radius >= 4.5 m),
     // constant turns no wider than 50 m diameter.
-    let rmin = ax.stations.iter().map(|s| 1.0 / s.curvature_per_m.abs().max(1e-12)).fold(f64::INFINITY, f64::min);
+    let rmin = ax
+        .stations
+        .iter()
+        .map(|s| 1.0 / s.curvature_per_m.abs().max(1e-12))
+        .fold(f64::INFINITY, f64::min);
     assert!(rmin >= 4.5, "{rmin}");
     let rmax_turn = ax
         .stations
@@ -369,7 +435,9 @@ fn every_shipped_track_parses_and_resolves_by_name() {
         assert!(t.stations.len() > 10, "{name}");
         assert_eq!(t.source, format!("embedded:{name}"));
         // The shipped file on disk is the embedded one.
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tracks").join(file);
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tracks")
+            .join(file);
         let from_disk = track::load(&path, &Default::default()).unwrap();
         assert_eq!(from_disk.stations, t.stations, "{name}");
     }
@@ -377,7 +445,8 @@ fn every_shipped_track_parses_and_resolves_by_name() {
     let a = apex::cli::load_track(Some(std::path::Path::new("club")), &car).unwrap();
     let b = apex::cli::load_track(Some(std::path::Path::new("embedded:club")), &car).unwrap();
     assert_eq!(a, b);
-    let e = apex::cli::load_track(Some(std::path::Path::new("embedded:nowhere")), &car).unwrap_err();
+    let e =
+        apex::cli::load_track(Some(std::path::Path::new("embedded:nowhere")), &car).unwrap_err();
     assert!(e.to_string().contains("club"), "{e}");
 }
 
@@ -392,8 +461,14 @@ fn track_corners_match_the_lap_corners() {
         let runs = find_corners(&rs.stations);
         assert_eq!(runs.len(), lap.corners.len(), "{name}");
         for (r, c) in runs.iter().zip(&lap.corners) {
-            assert!((rs.stations[r.start_idx].s_m - c.start_m).abs() <= opts.step_m, "{name}");
-            assert!((rs.stations[r.end_idx].s_m - c.end_m).abs() <= opts.step_m, "{name}");
+            assert!(
+                (rs.stations[r.start_idx].s_m - c.start_m).abs() <= opts.step_m,
+                "{name}"
+            );
+            assert!(
+                (rs.stations[r.end_idx].s_m - c.end_m).abs() <= opts.step_m,
+                "{name}"
+            );
         }
     }
 }

@@ -8,14 +8,21 @@ use apex::track::{self, LoadOptions, tum};
 use std::path::PathBuf;
 
 fn data_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/tumftm-racetrack-database");
+    let dir =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/tumftm-racetrack-database");
     if dir.is_dir() {
         return Some(dir);
     }
     if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("TUM racetrack database missing at {} while CI=true", dir.display());
+        panic!(
+            "TUM racetrack database missing at {} while CI=true",
+            dir.display()
+        );
     }
-    eprintln!("skipped: TUM racetrack database not found at {}", dir.display());
+    eprintln!(
+        "skipped: TUM racetrack database not found at {}",
+        dir.display()
+    );
     None
 }
 
@@ -32,11 +39,7 @@ fn csv_files(dir: &std::path::Path) -> Vec<PathBuf> {
 /// Signed lateral offset (positive left) of `q` from the polyline `c`
 /// (closed), and the widths interpolated there; searches a window around
 /// `hint` (the previous match) after a global search for the first point.
-fn project(
-    c: &[[f64; 4]],
-    q: [f64; 2],
-    hint: Option<usize>,
-) -> (usize, f64, f64, f64) {
+fn project(c: &[[f64; 4]], q: [f64; 2], hint: Option<usize>) -> (usize, f64, f64, f64) {
     let n = c.len();
     let candidates: Box<dyn Iterator<Item = usize>> = match hint {
         None => Box::new(0..n),
@@ -85,8 +88,8 @@ fn all_centrelines_give_a_racing_line_inside_the_limits_shorter_and_straighter()
     for f in files {
         let name = f.display().to_string();
         let text = std::fs::read_to_string(&f).unwrap();
-        let imp = tum::import_centreline(&name, &text, &opts)
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let imp =
+            tum::import_centreline(&name, &text, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
         let (cl, rl) = (&imp.centreline, &imp.raceline);
         assert!(rl.closed && cl.closed, "{name}: circuits are closed");
         // Every station of the driven line keeps the car on the track:
@@ -134,7 +137,11 @@ fn all_centrelines_give_a_racing_line_inside_the_limits_shorter_and_straighter()
             er,
             worst,
             imp.iterations,
-            if imp.converged { "" } else { " (active set capped)" }
+            if imp.converged {
+                ""
+            } else {
+                " (active set capped)"
+            }
         );
     }
 }
@@ -173,11 +180,19 @@ fn all_racing_lines_import_as_closed_circuits() {
         let t = track::load(&f, &LoadOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(t.closed, "{name}");
         assert!(t.raceline_length_m.is_none(), "{name}: driven as given");
-        assert!(t.length_m > 2000.0 && t.length_m < 8000.0, "{name}: {} m", t.length_m);
+        assert!(
+            t.length_m > 2000.0 && t.length_m < 8000.0,
+            "{name}: {} m",
+            t.length_m
+        );
         assert_whole_turns(&name, curvature_energy_turn(&t));
         // Smooth curvature: no station bends tighter than 8 m radius (the
         // tightest hairpins in the set are about 10-15 m).
-        let kmax = t.stations.iter().map(|s| s.curvature_per_m.abs()).fold(0.0, f64::max);
+        let kmax = t
+            .stations
+            .iter()
+            .map(|s| s.curvature_per_m.abs())
+            .fold(0.0, f64::max);
         assert!(kmax < 1.0 / 8.0, "{name}: curvature spike {kmax:.4} 1/m");
     }
 }
@@ -208,6 +223,9 @@ fn wider_car_gets_a_line_with_less_room_and_more_curvature() {
         .iter()
         .zip(wide.lower_bound_m.iter().zip(&wide.upper_bound_m))
     {
-        assert!(*a >= l - 1e-6 && *a <= h + 1e-6, "offset {a} outside [{l}, {h}]");
+        assert!(
+            *a >= l - 1e-6 && *a <= h + 1e-6,
+            "offset {a} outside [{l}, {h}]"
+        );
     }
 }

@@ -114,7 +114,11 @@ pub fn info(track: &Path, car: Option<&Path>, json: bool) -> Result<String, Erro
         s,
         "  length        {:.1} m, {}",
         i.length_m,
-        if i.closed { "closed circuit" } else { "open course" }
+        if i.closed {
+            "closed circuit"
+        } else {
+            "open course"
+        }
     );
     if let Some(v) = i.start_speed_mps {
         let _ = writeln!(s, "  start speed   {:.1} m/s", v);

@@ -74,7 +74,11 @@ pub fn smooth_line(
             st.x_m = x;
             st.y_m = y;
             st.heading_rad = dy.atan2(dx);
-            let frac = if length > 0.0 { s / length * total } else { 0.0 };
+            let frac = if length > 0.0 {
+                s / length * total
+            } else {
+                0.0
+            };
             if let (Some(l), Some(r)) = (&wl_spline, &wr_spline) {
                 st.width_left_m = l.at(frac);
                 st.width_right_m = r.at(frac);
@@ -176,19 +180,21 @@ pub fn find_bad_crossing(
         s[i + 1] = s[i] + (b[0] - a[0]).hypot(b[1] - a[1]);
     }
     let total = if closed { s[n] } else { s[n - 1] };
-    find_self_crossings(pts, closed).into_iter().find(|&(i, j)| {
-        let mut sep = (s[j] - s[i]).abs();
-        if closed {
-            sep = sep.min(total - sep);
-        }
-        let dir = |k: usize| {
-            let (a, b) = (pts[k], pts[(k + 1) % n]);
-            (b[1] - a[1]).atan2(b[0] - a[0])
-        };
-        let mut ang = (dir(i) - dir(j)).abs() % std::f64::consts::PI;
-        ang = ang.min(std::f64::consts::PI - ang);
-        sep < min_separation_m || ang.to_degrees() < min_angle_deg
-    })
+    find_self_crossings(pts, closed)
+        .into_iter()
+        .find(|&(i, j)| {
+            let mut sep = (s[j] - s[i]).abs();
+            if closed {
+                sep = sep.min(total - sep);
+            }
+            let dir = |k: usize| {
+                let (a, b) = (pts[k], pts[(k + 1) % n]);
+                (b[1] - a[1]).atan2(b[0] - a[0])
+            };
+            let mut ang = (dir(i) - dir(j)).abs() % std::f64::consts::PI;
+            ang = ang.min(std::f64::consts::PI - ang);
+            sep < min_separation_m || ang.to_degrees() < min_angle_deg
+        })
 }
 
 /// All pairs of non-adjacent polyline segments that cross, as indices of
@@ -279,4 +285,53 @@ pub fn curvature_energy(stations: &[Station], length_m: f64, closed: bool) -> f6
             stations[i].curvature_per_m.powi(2) * ds
         })
         .sum()
+}
+
+/// Re-measure station widths against the raw points they were smoothed
+/// from: each station is projected onto the raw polyline, its signed
+/// lateral displacement `delta` (positive left) is measured, and its widths
+/// become the raw widths there less the displacement (`left - delta`,
+/// `right + delta`). Smoothing moves the line by up to decimetres in tight
+/// corners; this keeps the track edges where the file put them.
+/// `raw_widths` are `(left, right)` per raw point.
+pub fn rebase_widths(
+    raw: &[[f64; 2]],
+    raw_widths: &[[f64; 2]],
+    closed: bool,
+    stations: &mut [Station],
+) {
+    let n = raw.len();
+    let nseg = if closed { n } else { n.saturating_sub(1) };
+    if nseg == 0 {
+        return;
+    }
+    let mut hint: Option<usize> = None;
+    for st in stations.iter_mut() {
+        let q = [st.x_m, st.y_m];
+        let window: Box<dyn Iterator<Item = usize>> = match hint {
+            None => Box::new(0..nseg),
+            Some(h) if closed => Box::new((0..101).map(move |k| (h + nseg - 50 + k) % nseg)),
+            Some(h) => Box::new(h.saturating_sub(50)..(h + 51).min(nseg)),
+        };
+        let mut best = (f64::INFINITY, 0usize, 0.0f64, 0.0f64);
+        for i in window {
+            let (a, b) = (raw[i], raw[(i + 1) % n]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let l2 = (dx * dx + dy * dy).max(1e-18);
+            let t = (((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / l2).clamp(0.0, 1.0);
+            let (px, py) = (a[0] + t * dx, a[1] + t * dy);
+            let d = (q[0] - px).hypot(q[1] - py);
+            if d < best.0 {
+                let side = dx * (q[1] - a[1]) - dy * (q[0] - a[0]);
+                best = (d, i, t, d * side.signum());
+            }
+        }
+        let (_, i, t, delta) = best;
+        hint = Some(i);
+        let (wa, wb) = (raw_widths[i], raw_widths[(i + 1) % n]);
+        let wl = wa[0] + t * (wb[0] - wa[0]);
+        let wr = wa[1] + t * (wb[1] - wa[1]);
+        st.width_left_m = (wl - delta).max(0.0);
+        st.width_right_m = (wr + delta).max(0.0);
+    }
 }

@@ -31,8 +31,11 @@
 //! Ito & Kunisch 2003, a semismooth Newton method for bound constraints) on
 //! the banded normal equations. Because `a_i` was frozen at the
 //! linearisation point, the QP is re-linearised about the new line and
-//! solved again until the offsets move less than 1 cm (Heilmeier's
-//! "iterative" variant), at most [`MAX_OUTER_ITERATIONS`] times.
+//! solved again (Heilmeier's "iterative" variant) until the offsets move
+//! less than 1 cm or the exact objective improves by less than 0.2 %, at
+//! most [`MAX_OUTER_ITERATIONS`] times; the best iterate by the exact
+//! (non-linearised) objective is returned (an iteration that made it
+//! worse does not stop the loop).
 
 use super::numeric::SymBand;
 
@@ -75,6 +78,7 @@ pub fn optimise(
     }
     let mut converged = true;
     let mut iterations = 0;
+    let mut best = (objective(p, normal, &alpha, closed), alpha.clone());
     for _ in 0..MAX_OUTER_ITERATIONS {
         iterations += 1;
         let (h, f) = assemble(p, normal, &alpha, closed);
@@ -86,15 +90,52 @@ pub fn optimise(
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         alpha = next;
-        if change < 0.01 {
+        let j = objective(p, normal, &alpha, closed);
+        let gain = (best.0 - j) / best.0.max(1e-300);
+        if j < best.0 {
+            best = (j, alpha.clone());
+        }
+        // Converged when the offsets settle, or when re-linearising no
+        // longer buys 0.2 % of the objective (the remaining motion is along
+        // nearly cost-free directions such as a line drifting across a
+        // straight).
+        if change < 0.01 || (iterations > 1 && (0.0..2e-3).contains(&gain)) {
             break;
         }
     }
+    let alpha = best.1;
     MinCurvature {
         alpha_m: alpha,
         iterations,
         converged,
     }
+}
+
+/// The exact (not linearised) discrete objective `sum |r'_i| kappa_i^2`.
+fn objective(p: &[[f64; 2]], nrm: &[[f64; 2]], alpha: &[f64], closed: bool) -> f64 {
+    let n = p.len();
+    let r: Vec<[f64; 2]> = (0..n)
+        .map(|i| {
+            [
+                p[i][0] + alpha[i] * nrm[i][0],
+                p[i][1] + alpha[i] * nrm[i][1],
+            ]
+        })
+        .collect();
+    let range = if closed { 0..n } else { 1..n - 1 };
+    range
+        .map(|i| {
+            let (im, ip) = ((i + n - 1) % n, (i + 1) % n);
+            let d1 = [(r[ip][0] - r[im][0]) / 2.0, (r[ip][1] - r[im][1]) / 2.0];
+            let d2 = [
+                r[ip][0] - 2.0 * r[i][0] + r[im][0],
+                r[ip][1] - 2.0 * r[i][1] + r[im][1],
+            ];
+            let len = d1[0].hypot(d1[1]).max(1e-9);
+            let k = (d1[0] * d2[1] - d1[1] * d2[0]) / len.powi(3);
+            len * k * k
+        })
+        .sum()
 }
 
 /// Pentadiagonal (cyclic when closed) symmetric Hessian stored per row as
@@ -126,7 +167,10 @@ impl Penta {
         (0..self.n)
             .map(|i| {
                 (-2..=2isize)
-                    .filter_map(|d| self.neighbour(i, d).map(|j| self.rows[i][(d + 2) as usize] * x[j]))
+                    .filter_map(|d| {
+                        self.neighbour(i, d)
+                            .map(|j| self.rows[i][(d + 2) as usize] * x[j])
+                    })
                     .sum()
             })
             .collect()
@@ -138,7 +182,12 @@ impl Penta {
 fn assemble(p: &[[f64; 2]], nrm: &[[f64; 2]], alpha0: &[f64], closed: bool) -> (Penta, Vec<f64>) {
     let n = p.len();
     let r: Vec<[f64; 2]> = (0..n)
-        .map(|i| [p[i][0] + alpha0[i] * nrm[i][0], p[i][1] + alpha0[i] * nrm[i][1]])
+        .map(|i| {
+            [
+                p[i][0] + alpha0[i] * nrm[i][0],
+                p[i][1] + alpha0[i] * nrm[i][1],
+            ]
+        })
         .collect();
     let mut h = Penta {
         n,
@@ -222,7 +271,14 @@ fn solve_fixed(h: &Penta, f: &[f64], fixed: &[Option<f64>], closed: bool) -> Opt
 /// Algorithm 16.3), which decreases the objective monotonically, finishes
 /// from the clamped iterate. Every iteration is one banded solve. Returns
 /// the solution and whether the KKT conditions were met.
-fn box_qp(h: &Penta, f: &[f64], lo: &[f64], hi: &[f64], closed: bool, x0: &[f64]) -> (Vec<f64>, bool) {
+fn box_qp(
+    h: &Penta,
+    f: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    closed: bool,
+    x0: &[f64],
+) -> (Vec<f64>, bool) {
     let n = h.n;
     let mut fixed: Vec<Option<f64>> = (0..n)
         .map(|i| {
@@ -245,7 +301,11 @@ fn box_qp(h: &Penta, f: &[f64], lo: &[f64], hi: &[f64], closed: bool, x0: &[f64]
         let hx = h.mul(&x);
         let mut changed = false;
         for i in 0..n {
-            let lam = if fixed[i].is_some() { -(hx[i] + f[i]) } else { 0.0 };
+            let lam = if fixed[i].is_some() {
+                -(hx[i] + f[i])
+            } else {
+                0.0
+            };
             let new = if lam + c * (x[i] - hi[i]) > 0.0 {
                 Some(hi[i])
             } else if lam + c * (x[i] - lo[i]) < 0.0 {

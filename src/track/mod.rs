@@ -303,8 +303,14 @@ pub fn load(path: &std::path::Path, opts: &LoadOptions) -> Result<Track, crate::
 pub const EMBEDDED_TRACKS: &[(&str, &str)] = &[
     ("club.toml", include_str!("../../tracks/club.toml")),
     ("skidpad.toml", include_str!("../../tracks/skidpad.toml")),
-    ("acceleration.toml", include_str!("../../tracks/acceleration.toml")),
-    ("autocross.toml", include_str!("../../tracks/autocross.toml")),
+    (
+        "acceleration.toml",
+        include_str!("../../tracks/acceleration.toml"),
+    ),
+    (
+        "autocross.toml",
+        include_str!("../../tracks/autocross.toml"),
+    ),
 ];
 
 /// An embedded track by name (`club` or `club.toml`).

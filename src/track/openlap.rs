@@ -181,7 +181,10 @@ pub fn import(file: &str, text: &str, source: CurvatureSource) -> Result<Track, 
             return Err(InputError::new(
                 file,
                 format!("row {row}"),
-                format!("column `Grip Factor`: {} is out of range; allowed: (0, 3]", f[6]),
+                format!(
+                    "column `Grip Factor`: {} is out of range; allowed: (0, 3]",
+                    f[6]
+                ),
             ));
         }
         if let Some(last) = samples.last() {
@@ -295,7 +298,9 @@ pub fn import(file: &str, text: &str, source: CurvatureSource) -> Result<Track, 
         let f = if p1 > p0 { (s - p0) / (p1 - p0) } else { 0.0 };
         get(&samples[i - 1]) + f * (get(&samples[i]) - get(&samples[i - 1]))
     };
-    let zr: Vec<f64> = (0..count).map(|j| interp(&|p| p.z, j as f64 * ds)).collect();
+    let zr: Vec<f64> = (0..count)
+        .map(|j| interp(&|p| p.z, j as f64 * ds))
+        .collect();
     let z = whittaker(&zr, whittaker_lambda(ELEVATION_CUTOFF_M, ds), closed);
     let mut t = Track::from_curvature(
         name.as_deref().unwrap_or("OpenLAP track"),
@@ -316,11 +321,19 @@ pub fn import(file: &str, text: &str, source: CurvatureSource) -> Result<Track, 
         } else {
             (j.saturating_sub(1), (j + 1).min(n - 1))
         };
-        let span = if closed { 2.0 * ds } else { (b - a) as f64 * ds };
+        let span = if closed {
+            2.0 * ds
+        } else {
+            (b - a) as f64 * ds
+        };
         let mut dz = z[b] - z[a];
         if closed && n > 2 && (j == 0 || j == n - 1) {
             // Wrap: the lap's elevation need not close exactly in a log.
-            dz = if j == 0 { z[1] - z[0] } else { z[n - 1] - z[n - 2] };
+            dz = if j == 0 {
+                z[1] - z[0]
+            } else {
+                z[n - 1] - z[n - 2]
+            };
             st.grade = dz / ds;
         } else {
             st.grade = if span > 0.0 { dz / span } else { 0.0 };

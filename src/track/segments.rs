@@ -99,7 +99,10 @@ impl Seg {
             if k.abs() * u < 1e-9 {
                 (u * start.psi.cos(), u * start.psi.sin())
             } else {
-                ((psi.sin() - start.psi.sin()) / k, (start.psi.cos() - psi.cos()) / k)
+                (
+                    (psi.sin() - start.psi.sin()) / k,
+                    (start.psi.cos() - psi.cos()) / k,
+                )
             }
         } else {
             let m = (((u / 2.0).ceil() as usize).max(8)) * 2;
@@ -177,12 +180,21 @@ pub fn parse(file: &str, text: &str) -> Result<Track, InputError> {
     let spec: TrackFile = toml::from_str(text).map_err(|e| {
         let place = e
             .span()
-            .map(|sp| format!("line {}", text[..sp.start.min(text.len())].lines().count().max(1)))
+            .map(|sp| {
+                format!(
+                    "line {}",
+                    text[..sp.start.min(text.len())].lines().count().max(1)
+                )
+            })
             .unwrap_or_else(|| "toml".to_string());
         err(file, place, e.message().to_string())
     })?;
     if spec.segment.is_empty() {
-        return Err(err(file, "segment", "a track needs at least one [[segment]]"));
+        return Err(err(
+            file,
+            "segment",
+            "a track needs at least one [[segment]]",
+        ));
     }
     let default_width = match spec.width_m {
         Some(w) => check_range(file, "width_m", w, 0.0, 100.0, true)?,
@@ -233,8 +245,17 @@ pub fn parse(file: &str, text: &str) -> Result<Track, InputError> {
                         return Err(err(file, key(name), "not allowed on a straight"));
                     }
                 }
-                let l = require(file, &key("length_m"), sp.length_m, "allowed: (0, 100000] m")?;
-                (check_range(file, &key("length_m"), l, 0.0, 1e5, true)?, 0.0, 0.0)
+                let l = require(
+                    file,
+                    &key("length_m"),
+                    sp.length_m,
+                    "allowed: (0, 100000] m",
+                )?;
+                (
+                    check_range(file, &key("length_m"), l, 0.0, 1e5, true)?,
+                    0.0,
+                    0.0,
+                )
             }
             "arc" => {
                 if sp.length_m.is_some() {
@@ -244,19 +265,33 @@ pub fn parse(file: &str, text: &str) -> Result<Track, InputError> {
                         "not allowed on an arc; give radius_m and angle_deg",
                     ));
                 }
-                let r = require(file, &key("radius_m"), sp.radius_m, "allowed: [1, 100000] m")?;
+                let r = require(
+                    file,
+                    &key("radius_m"),
+                    sp.radius_m,
+                    "allowed: [1, 100000] m",
+                )?;
                 let r = check_range(file, &key("radius_m"), r, 1.0, 1e5, false)?;
-                let a = require(file, &key("angle_deg"), sp.angle_deg, "allowed: (0, 3600] deg")?;
+                let a = require(
+                    file,
+                    &key("angle_deg"),
+                    sp.angle_deg,
+                    "allowed: (0, 3600] deg",
+                )?;
                 let a = check_range(file, &key("angle_deg"), a, 0.0, 3600.0, true)?;
                 let sg = direction_sign(file, &key("direction"), sp.direction.as_deref())?;
                 (r * a.to_radians(), sg / r, sg / r)
             }
             "transition" => {
-                let l = require(file, &key("length_m"), sp.length_m, "allowed: (0, 100000] m")?;
+                let l = require(
+                    file,
+                    &key("length_m"),
+                    sp.length_m,
+                    "allowed: (0, 100000] m",
+                )?;
                 let l = check_range(file, &key("length_m"), l, 0.0, 1e5, true)?;
                 let by_radius = sp.from_radius_m.is_some() || sp.to_radius_m.is_some();
-                let by_kappa =
-                    sp.from_curvature_per_m.is_some() || sp.to_curvature_per_m.is_some();
+                let by_kappa = sp.from_curvature_per_m.is_some() || sp.to_curvature_per_m.is_some();
                 if by_radius && by_kappa {
                     return Err(err(
                         file,
@@ -269,12 +304,14 @@ pub fn parse(file: &str, text: &str) -> Result<Track, InputError> {
                     let k = |name: &str, v: Option<f64>| -> Result<f64, InputError> {
                         match v {
                             None => Ok(0.0),
-                            Some(r) => {
-                                Ok(sg / check_range(file, &key(name), r, 1.0, 1e5, false)?)
-                            }
+                            Some(r) => Ok(sg / check_range(file, &key(name), r, 1.0, 1e5, false)?),
                         }
                     };
-                    (l, k("from_radius_m", sp.from_radius_m)?, k("to_radius_m", sp.to_radius_m)?)
+                    (
+                        l,
+                        k("from_radius_m", sp.from_radius_m)?,
+                        k("to_radius_m", sp.to_radius_m)?,
+                    )
                 } else {
                     if sp.direction.is_some() {
                         return Err(err(

@@ -71,7 +71,10 @@ pub fn parse(file: &str, text: &str, ncols: usize) -> Result<Points, InputError>
                 return Err(InputError::new(
                     file,
                     format!("row {row}"),
-                    format!("column `{}`: width {x} is negative; allowed: >= 0 m", names[c]),
+                    format!(
+                        "column `{}`: width {x} is negative; allowed: >= 0 m",
+                        names[c]
+                    ),
                 ));
             }
             v[c] = x;
@@ -217,12 +220,16 @@ pub fn import_centreline(
         return Err(InputError::new(
             file,
             "vehicle width",
-            format!("{} is not a valid car width; allowed: >= 0 m", opts.vehicle_width_m),
+            format!(
+                "{} is not a valid car width; allowed: >= 0 m",
+                opts.vehicle_width_m
+            ),
         ));
     }
     let pts = parse(file, text, 4)?;
     let widths = pts.widths.as_deref();
-    let centre = smooth_line(
+    let raw_widths = pts.widths.clone().unwrap_or_default();
+    let mut centre = smooth_line(
         &pts.xy,
         widths,
         pts.closed,
@@ -230,13 +237,15 @@ pub fn import_centreline(
         STATION_STEP_M,
     );
     check_finite(file, &centre)?;
-    let nodes = smooth_line(
+    geometry::rebase_widths(&pts.xy, &raw_widths, pts.closed, &mut centre.stations);
+    let mut nodes = smooth_line(
         &pts.xy,
         widths,
         pts.closed,
         DEFAULT_SMOOTHING_CUTOFF_M,
         OPTIMISATION_STEP_M,
     );
+    geometry::rebase_widths(&pts.xy, &raw_widths, pts.closed, &mut nodes.stations);
     let clearance = opts.vehicle_width_m / 2.0 + MARGIN_M;
     let p: Vec<[f64; 2]> = nodes.stations.iter().map(|s| [s.x_m, s.y_m]).collect();
     let normal: Vec<[f64; 2]> = nodes
