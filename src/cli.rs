@@ -54,10 +54,10 @@ pub fn load_car_spec(path: &Path) -> Result<CarSpec, Error> {
             .into()
         });
     }
-    if !path.exists() {
-        if let Some(spec) = CarSpec::embedded(&text_path) {
-            return Ok(spec);
-        }
+    if !path.exists()
+        && let Some(spec) = CarSpec::embedded(&text_path)
+    {
+        return Ok(spec);
     }
     let text = fsutil::read_text(path)?;
     Ok(CarSpec::from_str(&text_path, &text)?)
@@ -112,16 +112,21 @@ impl Default for SimCommand {
     }
 }
 
-fn check_step(step_m: f64) -> Result<(), Error> {
-    if !(step_m.is_finite() && step_m > 0.0 && step_m <= 100.0) {
-        return Err(crate::InputError::new(
-            "--step-m",
+/// A positive, finite command-line number no larger than `max`.
+fn check_arg(flag: &str, value: Option<f64>, max: f64, unit: &str) -> Result<(), Error> {
+    match value {
+        Some(x) if !(x.is_finite() && x > 0.0 && x <= max) => Err(crate::InputError::new(
+            flag,
             "value",
-            format!("{step_m} is out of range; allowed: (0, 100] m"),
+            format!("{x} is out of range; allowed: (0, {max}] {unit}"),
         )
-        .into());
+        .into()),
+        _ => Ok(()),
     }
-    Ok(())
+}
+
+fn check_step(step_m: f64) -> Result<(), Error> {
+    check_arg("--step-m", Some(step_m), 100.0, "m")
 }
 
 fn sim_options(step_m: f64, exact: bool) -> crate::sim::SimOptions {
@@ -204,34 +209,9 @@ pub struct SteadyCommand {
 }
 
 pub fn steady(cmd: &SteadyCommand) -> Result<String, Error> {
-    if !(cmd.speed_kph.is_finite() && cmd.speed_kph > 0.0 && cmd.speed_kph <= 500.0) {
-        return Err(crate::InputError::new(
-            "--speed-kph",
-            "value",
-            format!("{} is out of range; allowed: (0, 500] km/h", cmd.speed_kph),
-        )
-        .into());
-    }
-    if let Some(a) = cmd.lat_accel_mps2 {
-        if !(a.is_finite() && a > 0.0 && a <= 100.0) {
-            return Err(crate::InputError::new(
-                "--lat-accel-mps2",
-                "value",
-                format!("{a} is out of range; allowed: (0, 100] m/s^2"),
-            )
-            .into());
-        }
-    }
-    if let Some(r) = cmd.radius_m {
-        if !(r.is_finite() && r > 0.0 && r <= 1e5) {
-            return Err(crate::InputError::new(
-                "--radius-m",
-                "value",
-                format!("{r} is out of range; allowed: (0, 100000] m"),
-            )
-            .into());
-        }
-    }
+    check_arg("--speed-kph", Some(cmd.speed_kph), 500.0, "km/h")?;
+    check_arg("--lat-accel-mps2", cmd.lat_accel_mps2, 100.0, "m/s^2")?;
+    check_arg("--radius-m", cmd.radius_m, 1e5, "m")?;
     let (_, car) = load_car(&cmd.car)?;
     let analysis = crate::vehicle::steady::analyse(
         &car,

@@ -4,10 +4,10 @@
 //! INTERFACE STUB: the types and signatures below are the contract the TUI
 //! codes against; the bodies are placeholders until the doctor lands.
 
+use crate::Error;
 use crate::car::CarSpec;
 use crate::sim::{Lap, PhaseBalance, SimOptions};
 use crate::track::Track;
-use crate::Error;
 use serde::Serialize;
 
 /// Corner phase (or straight) a complaint belongs to.
@@ -66,8 +66,15 @@ pub fn match_complaint(_text: &str) -> Result<String, Vec<String>> {
 }
 
 /// Try every modelled remedy of `complaint_id` on `spec` around `track`.
-pub fn diagnose(_spec: &CarSpec, _track: &Track, complaint_id: &str, _opts: &SimOptions) -> Result<Diagnosis, Error> {
-    Err(Error::Sim(format!("troubleshooter not implemented yet ({complaint_id})")))
+pub fn diagnose(
+    _spec: &CarSpec,
+    _track: &Track,
+    complaint_id: &str,
+    _opts: &SimOptions,
+) -> Result<Diagnosis, Error> {
+    Err(Error::Sim(format!(
+        "troubleshooter not implemented yet ({complaint_id})"
+    )))
 }
 
 /// Complaints a simulated lap shows, most pronounced first.

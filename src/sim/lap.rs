@@ -243,9 +243,10 @@ impl Lap {
     ///
     /// A corner is a run of stations with `|kappa| > 1/250 m` of one sign;
     /// runs closer than 20 m merge. The apex is the slowest station; the
-    /// mid phase is the part around the apex within 2 % of the minimum speed
-    /// or within 20 % of the corner length, whichever is longer; entry
-    /// before, exit after.
+    /// mid phase is the part around the apex within 1 % of the minimum speed
+    /// or within 10 % of the corner length each side, whichever is longer,
+    /// but never the first or last 20 % of the corner; entry before, exit
+    /// after.
     pub fn detect_corners(&mut self) {
         let n = self.samples.len();
         self.corners.clear();
@@ -279,11 +280,12 @@ impl Lap {
         // Merge runs of the same direction separated by less than 20 m.
         let mut merged: Vec<(usize, usize, i32)> = Vec::new();
         for r in runs {
-            if let Some(last) = merged.last_mut() {
-                if last.2 == r.2 && self.samples[r.0].s_m - self.samples[last.1].s_m < 20.0 {
-                    last.1 = r.1;
-                    continue;
-                }
+            if let Some(last) = merged.last_mut()
+                && last.2 == r.2
+                && self.samples[r.0].s_m - self.samples[last.1].s_m < 20.0
+            {
+                last.1 = r.1;
+                continue;
             }
             merged.push(r);
         }
@@ -310,13 +312,22 @@ impl Lap {
                 .unwrap_or(a);
             let vmin = self.samples[apex].v_mps;
             let len = b - a + 1;
-            let half = ((len as f64 * 0.1).round() as usize).max(0);
-            let mut ms = apex.saturating_sub(half).max(a);
-            let mut me = (apex + half).min(b);
-            while ms > a && self.samples[ms - 1].v_mps <= vmin * 1.02 {
+            let half = (len as f64 * 0.1).round() as usize;
+            // The mid phase never takes the outer 20 % of the corner at either
+            // end, so entry and exit always have stations of their own.
+            let edge = (len as f64 * 0.2).floor() as usize;
+            let (lo_bound, hi_bound) = if len >= 5 {
+                (a + edge, b - edge)
+            } else {
+                (a, b)
+            };
+            let apex_c = apex.clamp(lo_bound, hi_bound);
+            let mut ms = apex_c.saturating_sub(half).max(lo_bound);
+            let mut me = (apex_c + half).min(hi_bound);
+            while ms > lo_bound && self.samples[ms - 1].v_mps <= vmin * 1.01 {
                 ms -= 1;
             }
-            while me < b && self.samples[me + 1].v_mps <= vmin * 1.02 {
+            while me < hi_bound && self.samples[me + 1].v_mps <= vmin * 1.01 {
                 me += 1;
             }
             let min_radius = (a..=b)

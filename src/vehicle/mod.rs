@@ -1,38 +1,854 @@
 //! The vehicle model: wheel loads, axle balance and slip angles, and the
 //! g-g-V envelope, all from the [`Car`] parameters.
+//!
+//! The model is the classic quasi-steady one (Milliken & Milliken, *Race Car
+//! Vehicle Dynamics* (RCVD) ch. 18; Gillespie ch. 6): the car is in
+//! equilibrium at every instant under a given speed `v`, longitudinal
+//! acceleration `ax` and lateral acceleration `ay`. From those follow the
+//! four wheel loads (static, aero, longitudinal and lateral transfer), the
+//! longitudinal force each tyre must give (drive through the differential,
+//! or brakes through the bias), the lateral force each axle must give (yaw
+//! equilibrium), and whether each axle can: a tyre's lateral curve is a
+//! Magic Formula whose peak is derated by the friction ellipse for its
+//! longitudinal force, and the axle can give at most the peak of the sum of
+//! its two tyres' curves at a common slip angle.
 
+pub mod envelope;
 pub mod steady;
 
-use crate::car::Car;
+use crate::G_MPS2;
+use crate::car::{Car, Powertrain, Tyre};
 
-/// The vehicle model of one car with its setup.
-/// PLACEHOLDER until the full model lands; the public API is fixed.
+pub use envelope::Envelope;
+
+/// Front or rear.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axle {
+    Front,
+    Rear,
+}
+
+/// Road conditions at a station that change the tyre-plane accelerations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conditions {
+    /// Acceleration pressing the car into the road from gravity [m/s^2]
+    /// (`g cos(grade) cos(bank)`; banking adds `ay sin(bank)` on top).
+    pub gravity_normal_mps2: f64,
+    /// Gravity along the road [m/s^2], `g sin(grade)`, positive uphill (resists).
+    pub gravity_along_mps2: f64,
+    /// Banking angle [rad], positive = helps a left turn.
+    pub banking_rad: f64,
+    /// Surface grip scale.
+    pub grip: f64,
+    /// Path curvature [1/m] (for the differential's kinematics).
+    pub curvature_per_m: f64,
+}
+
+impl Conditions {
+    /// A flat, level road of normal grip.
+    pub fn flat(curvature_per_m: f64) -> Conditions {
+        Conditions {
+            gravity_normal_mps2: G_MPS2,
+            gravity_along_mps2: 0.0,
+            banking_rad: 0.0,
+            grip: 1.0,
+            curvature_per_m,
+        }
+    }
+
+    /// Conditions at a track station.
+    pub fn at(st: &crate::track::Station) -> Conditions {
+        let grade = st.grade.atan();
+        Conditions {
+            gravity_normal_mps2: G_MPS2 * grade.cos() * st.banking_rad.cos(),
+            gravity_along_mps2: G_MPS2 * grade.sin(),
+            banking_rad: st.banking_rad,
+            grip: st.grip_factor.max(0.0),
+            curvature_per_m: st.curvature_per_m,
+        }
+    }
+
+    /// Lateral acceleration in the road plane and the normal acceleration
+    /// for a path lateral acceleration `ay` (signed, + = left):
+    /// `ay_road = ay cos(b) - g sin(b)`, `an = g_n + ay sin(b)`.
+    #[inline]
+    pub fn road_plane(&self, ay: f64) -> (f64, f64) {
+        if self.banking_rad == 0.0 {
+            return (ay, self.gravity_normal_mps2);
+        }
+        let (s, c) = self.banking_rad.sin_cos();
+        (ay * c - G_MPS2 * s, self.gravity_normal_mps2 + ay * s)
+    }
+}
+
+/// Forces and capacity of one axle at an operating point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AxleState {
+    /// Loads of the inner and outer tyre [N].
+    pub fz: [f64; 2],
+    /// Camber of the inner and outer tyre to the road [deg].
+    pub camber_deg: [f64; 2],
+    /// Longitudinal force of the inner and outer tyre [N] (+ = driving).
+    pub fx: [f64; 2],
+    /// Peak longitudinal force of each tyre [N].
+    pub fx_max: [f64; 2],
+    /// Friction-ellipse derate of each tyre's lateral peak.
+    pub derate: [f64; 2],
+    /// Lateral force the axle must give [N] (magnitude).
+    pub fy_demand: f64,
+    /// Most lateral force the axle can give with these loads and derates [N].
+    pub fy_capacity: f64,
+    /// Slip angle at which `fy_capacity` is reached [rad].
+    pub alpha_at_capacity_rad: f64,
+    /// Pure lateral capacity (no longitudinal force) [N], for utilisation.
+    pub fy_capacity_pure: f64,
+    /// False when a tyre's longitudinal force exceeds its peak.
+    pub longitudinal_ok: bool,
+}
+
+impl AxleState {
+    pub fn feasible(&self) -> bool {
+        self.longitudinal_ok && self.fy_demand <= self.fy_capacity
+    }
+
+    /// Friction-ellipse utilisation of the axle:
+    /// `((Fx/Fx_max)^2 + (Fy/Fy_max)^2)^(1/2)` on axle totals (1 = at the limit).
+    pub fn utilisation(&self) -> f64 {
+        let fxm = self.fx_max[0] + self.fx_max[1];
+        let ux = if fxm > 0.0 {
+            (self.fx[0] + self.fx[1]).abs() / fxm
+        } else {
+            0.0
+        };
+        let uy = if self.fy_capacity_pure > 0.0 {
+            self.fy_demand / self.fy_capacity_pure
+        } else {
+            1.0
+        };
+        (ux * ux + uy * uy).sqrt()
+    }
+
+    /// How far beyond the limit the axle is, 0 when feasible (for choosing the
+    /// limiting axle).
+    pub fn excess(&self) -> f64 {
+        let lx = if self.longitudinal_ok { 0.0 } else { 1.0 };
+        let ly = if self.fy_capacity > 0.0 {
+            (self.fy_demand / self.fy_capacity - 1.0).max(0.0)
+        } else if self.fy_demand > 0.0 {
+            1.0
+        } else {
+            0.0
+        };
+        lx + ly
+    }
+}
+
+/// Everything the model knows at one operating point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PointState {
+    pub front: AxleState,
+    pub rear: AxleState,
+    /// Body roll [deg].
+    pub roll_deg: f64,
+    /// Total tyre longitudinal force needed [N] (+ = drive, - = brake).
+    pub fx_total_n: f64,
+    /// Drag plus rolling resistance plus grade [N].
+    pub resistance_n: f64,
+    /// Yaw moment of the differential resisting the turn [N m].
+    pub diff_moment_nm: f64,
+}
+
+impl PointState {
+    pub fn feasible(&self) -> bool {
+        self.front.feasible() && self.rear.feasible()
+    }
+
+    /// The axle that is further beyond its limit (the one that limits).
+    pub fn limiting_axle(&self) -> Axle {
+        if self.front.excess() >= self.rear.excess() {
+            Axle::Front
+        } else {
+            Axle::Rear
+        }
+    }
+}
+
+/// Slip angles and steering at an operating point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Balance {
+    /// Front and rear axle slip angle [rad], positive in the direction of the turn.
+    pub alpha_f_rad: f64,
+    pub alpha_r_rad: f64,
+    /// Road-wheel steer `delta = L*kappa + alpha_f - alpha_r` [rad].
+    pub steer_rad: f64,
+}
+
+/// The vehicle model of one car with its setup: constants derived once from
+/// the parameters.
 #[derive(Debug, Clone)]
 pub struct VehicleModel {
-    mu: f64,
+    pub mass_kg: f64,
+    pub a_m: f64,
+    pub b_m: f64,
+    pub wheelbase_m: f64,
+    pub cg_height_m: f64,
+    pub track_front_m: f64,
+    pub track_rear_m: f64,
+    pub steering_ratio: f64,
+    /// `0.5 rho Cl A` [N/(m/s)^2] and its front share.
+    pub downforce_coeff: f64,
+    pub downforce_front: f64,
+    /// `0.5 rho Cd A` [N/(m/s)^2].
+    pub drag_coeff: f64,
+    /// Lateral load transfer per unit lateral acceleration [N/(m/s^2)], front and rear.
+    pub lt_front_per_mps2: f64,
+    pub lt_rear_per_mps2: f64,
+    /// Roll angle per unit lateral acceleration [deg/(m/s^2)].
+    pub roll_deg_per_mps2: f64,
+    pub tyre_front: Tyre,
+    pub tyre_rear: Tyre,
+    pub camber_front_deg: f64,
+    pub camber_rear_deg: f64,
+    pub camber_gain_front: f64,
+    pub camber_gain_rear: f64,
+    pub rolling_resistance: f64,
+    pub powertrain: Powertrain,
+    pub tyre_radius_m: f64,
+    pub brake_bias_front: Option<f64>,
+    /// Share of drive force to the front axle.
+    pub drive_front_share: f64,
+    pub locking: f64,
+    /// Top speed allowed by the gearing (shift rpm in top gear) [m/s].
+    pub gearing_top_speed_mps: f64,
+}
+
+/// Magic-Formula lateral force of one tyre and its slope, with the peak
+/// derated by `derate`: returns `(F, dF/dalpha)`.
+#[inline]
+fn fy_and_slope(t: &Tyre, alpha: f64, fz: f64, camber: f64, derate: f64) -> (f64, f64) {
+    if fz <= 0.0 || derate <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let (b, c, d, e) = t.lateral_coefficients(fz, camber);
+    let bx = b * alpha;
+    let inner = bx - e * (bx - bx.atan());
+    let phi = c * inner.atan();
+    let dinner = b * (1.0 - e + e / (1.0 + bx * bx));
+    let dphi = c * dinner / (1.0 + inner * inner);
+    (derate * d * phi.sin(), derate * d * phi.cos() * dphi)
+}
+
+/// Highest lateral force two tyres at a common slip angle can give, and that
+/// slip angle: the maximum of `F_in(alpha) + F_out(alpha)`, which lies
+/// between the two tyres' own peak slip angles (each curve rises up to its
+/// peak), found by golden-section search.
+pub fn axle_capacity(
+    t: &Tyre,
+    fz: [f64; 2],
+    camber: [f64; 2],
+    derate: [f64; 2],
+    grip: f64,
+) -> (f64, f64) {
+    let mut peaks = [0.0f64; 2];
+    let mut live = 0;
+    for i in 0..2 {
+        if fz[i] > 0.0 && derate[i] > 0.0 {
+            peaks[live] = t.peak_slip_angle(fz[i], camber[i]);
+            live += 1;
+        }
+    }
+    if live == 0 {
+        return (0.0, 0.0);
+    }
+    let sum = |a: f64| {
+        grip * (fy_and_slope(t, a, fz[0], camber[0], derate[0]).0
+            + fy_and_slope(t, a, fz[1], camber[1], derate[1]).0)
+    };
+    if live == 1 {
+        return (sum(peaks[0]), peaks[0]);
+    }
+    let (mut lo, mut hi) = if peaks[0] < peaks[1] {
+        (peaks[0], peaks[1])
+    } else {
+        (peaks[1], peaks[0])
+    };
+    if hi - lo < 1e-6 {
+        return (sum(lo), lo);
+    }
+    const R: f64 = 0.618_033_988_749_894_9;
+    let mut x1 = hi - R * (hi - lo);
+    let mut x2 = lo + R * (hi - lo);
+    let mut f1 = sum(x1);
+    let mut f2 = sum(x2);
+    for _ in 0..14 {
+        if f1 < f2 {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + R * (hi - lo);
+            f2 = sum(x2);
+        } else {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - R * (hi - lo);
+            f1 = sum(x1);
+        }
+    }
+    if f1 > f2 { (f1, x1) } else { (f2, x2) }
+}
+
+/// Slip angle at which the axle gives `fy` on the rising branch of its
+/// curve: Newton's method on `F_in + F_out - fy` from the linear estimate
+/// `fy / sum(C)`, kept inside `[0, alpha_cap]` by bisection. Above capacity
+/// it returns `alpha_cap` (the axle is sliding at its peak).
+pub fn axle_slip_for_force(
+    t: &Tyre,
+    fz: [f64; 2],
+    camber: [f64; 2],
+    derate: [f64; 2],
+    grip: f64,
+    fy: f64,
+    cap: (f64, f64),
+) -> f64 {
+    let (fy_cap, alpha_cap) = cap;
+    if fy <= 0.0 {
+        return 0.0;
+    }
+    if fy >= fy_cap {
+        return alpha_cap;
+    }
+    let eval = |a: f64| {
+        let (f0, d0) = fy_and_slope(t, a, fz[0], camber[0], derate[0]);
+        let (f1, d1) = fy_and_slope(t, a, fz[1], camber[1], derate[1]);
+        (grip * (f0 + f1) - fy, grip * (d0 + d1))
+    };
+    let (_, slope0) = eval(0.0);
+    let (mut lo, mut hi) = (0.0, alpha_cap);
+    let mut a = if slope0 > 0.0 {
+        (fy / slope0).min(alpha_cap)
+    } else {
+        0.5 * alpha_cap
+    };
+    for _ in 0..40 {
+        let (f, d) = eval(a);
+        if f.abs() < 1e-3 * fy.max(1.0) * 1e-3 {
+            break;
+        }
+        if f > 0.0 {
+            hi = a;
+        } else {
+            lo = a;
+        }
+        let mut next = if d > 0.0 { a - f / d } else { 0.5 * (lo + hi) };
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - a).abs() < 1e-10 {
+            a = next;
+            break;
+        }
+        a = next;
+    }
+    a
 }
 
 impl VehicleModel {
     pub fn new(car: &Car) -> VehicleModel {
-        VehicleModel { mu: car.tyre_front.mu_y }
+        let m = car.mass.total_kg;
+        let (a, b, l) = (car.a_m(), car.b_m(), car.geometry.wheelbase_m);
+        let h = car.mass.cg_height_m;
+        let (kf, kr) = car.roll_stiffness_nm_per_rad();
+        let zf = car.suspension.roll_centre_front_m;
+        let zr = car.suspension.roll_centre_rear_m;
+        // Roll-axis height under the CG and the CG's height above it.
+        let z_axis = zf + (zr - zf) * a / l;
+        let h_roll = h - z_axis;
+        let kf_share = kf / (kf + kr);
+        let tf = car.geometry.track_front_m;
+        let tr = car.geometry.track_rear_m;
+        let rho = car.aero.air_density_kg_m3;
+        VehicleModel {
+            mass_kg: m,
+            a_m: a,
+            b_m: b,
+            wheelbase_m: l,
+            cg_height_m: h,
+            track_front_m: tf,
+            track_rear_m: tr,
+            steering_ratio: car.geometry.steering_ratio,
+            downforce_coeff: 0.5 * rho * car.aero.downforce_area_m2,
+            downforce_front: car.aero.front_downforce_fraction,
+            drag_coeff: 0.5 * rho * car.aero.drag_area_m2,
+            // RCVD eq. 18.4: dW_f/ay = (m/t_f) (H K_f/(K_f+K_r) + (b/L) z_f), likewise rear.
+            lt_front_per_mps2: m / tf * (h_roll * kf_share + b / l * zf),
+            lt_rear_per_mps2: m / tr * (h_roll * (1.0 - kf_share) + a / l * zr),
+            // Roll angle phi = m ay H / (K_f + K_r).
+            roll_deg_per_mps2: (m * h_roll / (kf + kr)).to_degrees(),
+            tyre_front: car
+                .tyre_front
+                .at_pressure(car.setup.tyre_pressure_front_bar),
+            tyre_rear: car.tyre_rear.at_pressure(car.setup.tyre_pressure_rear_bar),
+            camber_front_deg: car.setup.camber_front_deg,
+            camber_rear_deg: car.setup.camber_rear_deg,
+            camber_gain_front: car.suspension.camber_gain_front_deg_per_deg,
+            camber_gain_rear: car.suspension.camber_gain_rear_deg_per_deg,
+            rolling_resistance: 0.5
+                * (car.tyre_front.rolling_resistance + car.tyre_rear.rolling_resistance),
+            powertrain: car.powertrain.clone(),
+            tyre_radius_m: car.tyre_rear.radius_m,
+            brake_bias_front: car.setup.brake_bias_front,
+            drive_front_share: car.powertrain.front_share(),
+            locking: car.powertrain.locking(),
+            gearing_top_speed_mps: car.powertrain.max_speed_mps(car.tyre_rear.radius_m),
+        }
+    }
+
+    /// Aerodynamic downforce `0.5 rho ClA v^2` [N].
+    #[inline]
+    pub fn downforce_n(&self, v: f64) -> f64 {
+        self.downforce_coeff * v * v
+    }
+
+    /// Aerodynamic drag `0.5 rho CdA v^2` [N].
+    #[inline]
+    pub fn drag_n(&self, v: f64) -> f64 {
+        self.drag_coeff * v * v
+    }
+
+    /// Resistance to motion at speed `v` [N]: drag, rolling resistance
+    /// `c_rr * (m g_n + downforce)` and the grade component `m g sin(theta)`.
+    #[inline]
+    pub fn resistance_n(&self, v: f64, cond: &Conditions) -> f64 {
+        self.drag_n(v)
+            + self.rolling_resistance
+                * (self.mass_kg * cond.gravity_normal_mps2 + self.downforce_n(v))
+            + self.mass_kg * cond.gravity_along_mps2
+    }
+
+    /// Full-throttle drive state at `v` (best gear).
+    #[inline]
+    pub fn drive(&self, v: f64) -> crate::car::DriveState {
+        self.powertrain.drive(v, self.tyre_radius_m)
+    }
+
+    /// Effective mass for longitudinal acceleration at `v` [kg]: `m (1 + f_gear)`.
+    #[inline]
+    pub fn effective_mass_kg(&self, v: f64) -> f64 {
+        self.mass_kg * (1.0 + self.drive(v).mass_factor)
+    }
+
+    /// Wheel loads [N] as `(front [inner, outer], rear [inner, outer], roll deg)`
+    /// for road-plane accelerations `ax`, `|ay|` and normal acceleration `an`:
+    ///
+    /// - axle: `F_f = m an b/L + DF_f - m ax h/L`, `F_r = m an a/L + DF_r + m ax h/L`
+    /// - lateral transfer per axle from [`VehicleModel::lt_front_per_mps2`]
+    ///   (roll stiffness split and roll-centre heights, RCVD eq. 18.4)
+    /// - a load never goes below zero: when an inner wheel lifts, the roll
+    ///   moment that axle cannot carry moves to the other axle.
+    pub fn loads(&self, v: f64, ax: f64, ay_abs: f64, an: f64) -> ([f64; 2], [f64; 2], f64) {
+        let m = self.mass_kg;
+        let l = self.wheelbase_m;
+        let df = self.downforce_n(v);
+        let dx = m * ax * self.cg_height_m / l;
+        let ff = (m * an * self.b_m / l + df * self.downforce_front - dx).max(0.0);
+        let fr = (m * an * self.a_m / l + df * (1.0 - self.downforce_front) + dx).max(0.0);
+        let mut dwf = self.lt_front_per_mps2 * ay_abs;
+        let mut dwr = self.lt_rear_per_mps2 * ay_abs;
+        if dwf > ff / 2.0 {
+            dwr += (dwf - ff / 2.0) * self.track_front_m / self.track_rear_m;
+            dwf = ff / 2.0;
+        }
+        if dwr > fr / 2.0 {
+            dwf = (dwf + (dwr - fr / 2.0) * self.track_rear_m / self.track_front_m).min(ff / 2.0);
+            dwr = fr / 2.0;
+        }
+        (
+            [ff / 2.0 - dwf, ff / 2.0 + dwf],
+            [fr / 2.0 - dwr, fr / 2.0 + dwr],
+            self.roll_deg_per_mps2 * ay_abs,
+        )
+    }
+
+    /// Camber of inner and outer tyre to the road [deg] for body roll
+    /// `roll_deg`: the outer wheel leans out with the body, the inner in,
+    /// less the gain the linkage recovers:
+    /// `gamma_out = gamma_0 + (1 - g) phi`, `gamma_in = gamma_0 - (1 - g) phi`.
+    #[inline]
+    fn cambers(static_deg: f64, gain: f64, roll_deg: f64) -> [f64; 2] {
+        let d = (1.0 - gain) * roll_deg;
+        [static_deg - d, static_deg + d]
+    }
+
+    /// Split an axle's longitudinal force between its tyres and derate their
+    /// lateral peaks by the friction ellipse.
+    ///
+    /// Brakes and a locked differential share the force by tyre capacity
+    /// (both tyres at the same utilisation); an open differential gives both
+    /// tyres the same force (the inner one limits); a limited-slip one blends
+    /// the two by its locking coefficient.
+    fn axle_longitudinal(
+        &self,
+        t: &Tyre,
+        fz: [f64; 2],
+        camber: [f64; 2],
+        fx_axle: f64,
+        drive_locking: Option<f64>,
+        grip: f64,
+    ) -> ([f64; 2], [f64; 2], [f64; 2], bool) {
+        let fx_max = [
+            t.fx_max(fz[0], camber[0]) * grip,
+            t.fx_max(fz[1], camber[1]) * grip,
+        ];
+        let total = fx_max[0] + fx_max[1];
+        let by_capacity = if total > 0.0 {
+            [fx_axle * fx_max[0] / total, fx_axle * fx_max[1] / total]
+        } else {
+            [fx_axle / 2.0; 2]
+        };
+        let fx = match drive_locking {
+            Some(lock) => {
+                let equal = fx_axle / 2.0;
+                [
+                    equal + lock * (by_capacity[0] - equal),
+                    equal + lock * (by_capacity[1] - equal),
+                ]
+            }
+            None => by_capacity,
+        };
+        let mut ok = true;
+        let mut derate = [1.0; 2];
+        for i in 0..2 {
+            if fx[i].abs() > fx_max[i] * (1.0 + 1e-9) && fx[i].abs() > 1e-6 {
+                ok = false;
+                derate[i] = 0.0;
+            } else {
+                derate[i] = t.ellipse_derate(fx[i], fx_max[i]);
+            }
+        }
+        (fx, fx_max, derate, ok)
+    }
+
+    /// Evaluate the model at speed `v`, net road acceleration `ax` and path
+    /// lateral acceleration `ay` (signed) under `cond`.
+    ///
+    /// Tyre force needed: `F = m (1 + f_gear) ax + R(v)`; drive goes to the
+    /// axles by the layout's torque split, braking by the brake bias (or,
+    /// without one, in proportion to the axles' longitudinal capacity: ideal
+    /// distribution). Lateral forces from yaw equilibrium
+    /// `F_yf = (m ay b + M_d)/L`, `F_yr = (m ay a - M_d)/L`, where `M_d` is the
+    /// differential's yaw moment resisting the turn: a locked or limited-slip
+    /// axle drags its inner wheel forward, `dFx = lock * min(C_x(F_z,in) t kappa,
+    /// F_x,max,in)`, `M_d = dFx t/2`.
+    pub fn evaluate(&self, v: f64, ax: f64, ay: f64, cond: &Conditions) -> PointState {
+        let (ay_road, an) = cond.road_plane(ay);
+        let ay_abs = ay_road.abs();
+        let (fzf, fzr, roll) = self.loads(v, ax, ay_abs, an);
+        let cam_f = Self::cambers(self.camber_front_deg, self.camber_gain_front, roll);
+        let cam_r = Self::cambers(self.camber_rear_deg, self.camber_gain_rear, roll);
+        let resistance = self.resistance_n(v, cond);
+        let fx_total = self.effective_mass_kg(v) * ax + resistance;
+        let grip = cond.grip;
+        let (fxf, fxr, lock_f, lock_r) = if fx_total >= 0.0 {
+            let share = self.drive_front_share;
+            (
+                fx_total * share,
+                fx_total * (1.0 - share),
+                (share > 0.0).then_some(self.locking),
+                (share < 1.0).then_some(self.locking),
+            )
+        } else {
+            let bias = match self.brake_bias_front {
+                Some(b) => b,
+                None => {
+                    let cf = self.tyre_front.fx_max(fzf[0], cam_f[0])
+                        + self.tyre_front.fx_max(fzf[1], cam_f[1]);
+                    let cr = self.tyre_rear.fx_max(fzr[0], cam_r[0])
+                        + self.tyre_rear.fx_max(fzr[1], cam_r[1]);
+                    if cf + cr > 0.0 { cf / (cf + cr) } else { 0.5 }
+                }
+            };
+            (fx_total * bias, fx_total * (1.0 - bias), None, None)
+        };
+        // Differential yaw moment on each driven axle.
+        let kappa = cond.curvature_per_m.abs();
+        let diff_moment = |t: &Tyre, fz: [f64; 2], cam: [f64; 2], track: f64, share: f64| {
+            if share <= 0.0 || self.locking <= 0.0 || kappa <= 0.0 || fz[0] <= 0.0 {
+                return 0.0;
+            }
+            let dfx = self.locking
+                * (t.slip_stiffness(fz[0]) * track * kappa).min(t.fx_max(fz[0], cam[0]) * grip);
+            dfx * track / 2.0
+        };
+        let md = diff_moment(
+            &self.tyre_rear,
+            fzr,
+            cam_r,
+            self.track_rear_m,
+            1.0 - self.drive_front_share,
+        ) + diff_moment(
+            &self.tyre_front,
+            fzf,
+            cam_f,
+            self.track_front_m,
+            self.drive_front_share,
+        );
+        let m = self.mass_kg;
+        let l = self.wheelbase_m;
+        let fyf = ((m * ay_abs * self.b_m + md) / l).max(0.0);
+        let fyr = ((m * ay_abs * self.a_m - md) / l).max(0.0);
+        let axle =
+            |t: &Tyre, fz: [f64; 2], cam: [f64; 2], fx_axle: f64, lock: Option<f64>, fy: f64| {
+                let (fx, fx_max, derate, ok) =
+                    self.axle_longitudinal(t, fz, cam, fx_axle, lock, grip);
+                let (cap, alpha) = axle_capacity(t, fz, cam, derate, grip);
+                let pure = if derate == [1.0, 1.0] {
+                    cap
+                } else {
+                    axle_capacity(t, fz, cam, [1.0, 1.0], grip).0
+                };
+                AxleState {
+                    fz,
+                    camber_deg: cam,
+                    fx,
+                    fx_max,
+                    derate,
+                    fy_demand: fy,
+                    fy_capacity: cap,
+                    alpha_at_capacity_rad: alpha,
+                    fy_capacity_pure: pure,
+                    longitudinal_ok: ok,
+                }
+            };
+        PointState {
+            front: axle(&self.tyre_front, fzf, cam_f, fxf, lock_f, fyf),
+            rear: axle(&self.tyre_rear, fzr, cam_r, fxr, lock_r, fyr),
+            roll_deg: roll,
+            fx_total_n: fx_total,
+            resistance_n: resistance,
+            diff_moment_nm: md,
+        }
+    }
+
+    /// Axle slip angles and road-wheel steer at an evaluated point:
+    /// each axle's slip angle is where its two tyres together give the
+    /// axle's lateral force; `delta = L kappa + alpha_f - alpha_r`.
+    pub fn balance(&self, st: &PointState, cond: &Conditions, ay: f64) -> Balance {
+        let sign = if ay >= 0.0 { 1.0 } else { -1.0 };
+        let g = cond.grip;
+        let af = axle_slip_for_force(
+            &self.tyre_front,
+            st.front.fz,
+            st.front.camber_deg,
+            st.front.derate,
+            g,
+            st.front.fy_demand,
+            (st.front.fy_capacity, st.front.alpha_at_capacity_rad),
+        );
+        let ar = axle_slip_for_force(
+            &self.tyre_rear,
+            st.rear.fz,
+            st.rear.camber_deg,
+            st.rear.derate,
+            g,
+            st.rear.fy_demand,
+            (st.rear.fy_capacity, st.rear.alpha_at_capacity_rad),
+        );
+        Balance {
+            alpha_f_rad: sign * af,
+            alpha_r_rad: sign * ar,
+            steer_rad: self.wheelbase_m * cond.curvature_per_m + sign * (af - ar),
+        }
+    }
+
+    /// Tyre loads in the order FL, FR, RL, RR for a turn of sign `ay`.
+    pub fn wheel_loads(st: &PointState, ay: f64) -> [f64; 4] {
+        if ay >= 0.0 {
+            [st.front.fz[0], st.front.fz[1], st.rear.fz[0], st.rear.fz[1]]
+        } else {
+            [st.front.fz[1], st.front.fz[0], st.rear.fz[1], st.rear.fz[0]]
+        }
+    }
+
+    /// Largest lateral acceleration the car can hold at speed `v` without
+    /// tyre longitudinal force (coasting: `ax = -R/m_eff`), and the axle
+    /// that limits it. Bisection on `ay` (the feasible set is an interval
+    /// from zero).
+    pub fn max_lateral(&self, v: f64, cond: &Conditions) -> (f64, Axle) {
+        let ax = -self.resistance_n(v, cond) / self.effective_mass_kg(v);
+        let sign = if cond.curvature_per_m >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        // Steady turning: the path curvature that goes with `ay` at `v`.
+        let at = |ay: f64| Conditions {
+            curvature_per_m: sign * ay / (v * v).max(1e-6),
+            ..*cond
+        };
+        let upper = 6.0
+            * G_MPS2
+            * self.tyre_front.mu_y.max(self.tyre_rear.mu_y).max(0.1)
+            * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2))
+            * cond.grip.max(0.05);
+        let mut lo = 0.0;
+        let mut hi = upper;
+        let mut axle = Axle::Front;
+        if self.evaluate(v, ax, sign * hi, &at(hi)).feasible() {
+            return (hi, Axle::Front);
+        }
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            let st = self.evaluate(v, ax, sign * mid, &at(mid));
+            if st.feasible() {
+                lo = mid;
+            } else {
+                hi = mid;
+                axle = st.limiting_axle();
+            }
+            if hi - lo < 1e-4 {
+                break;
+            }
+        }
+        if lo == 0.0 {
+            axle = self.evaluate(v, ax, sign * hi, &at(hi)).limiting_axle();
+        }
+        (lo, axle)
+    }
+
+    /// Most positive road acceleration the tyres allow at `v` and `ay`
+    /// (ignoring engine power), and the axle that limits it. Returns the
+    /// coasting acceleration when even that is beyond the tyres.
+    pub fn max_accel_tyres(&self, v: f64, ay: f64, cond: &Conditions) -> (f64, Axle) {
+        let meff = self.effective_mass_kg(v);
+        let coast = -self.resistance_n(v, cond) / meff;
+        let st = self.evaluate(v, coast, ay, cond);
+        if !st.feasible() {
+            return (coast, st.limiting_axle());
+        }
+        let mut lo = coast;
+        let mut hi = coast + 4.0 * G_MPS2 * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2));
+        let mut axle = self.evaluate(v, hi, ay, cond).limiting_axle();
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            let st = self.evaluate(v, mid, ay, cond);
+            if st.feasible() {
+                lo = mid;
+            } else {
+                hi = mid;
+                axle = st.limiting_axle();
+            }
+            if hi - lo < 2e-4 {
+                break;
+            }
+        }
+        (lo, axle)
+    }
+
+    /// Most negative road acceleration (hardest braking) the tyres allow at
+    /// `v` and `ay`, and the axle that saturates first.
+    pub fn max_decel_tyres(&self, v: f64, ay: f64, cond: &Conditions) -> (f64, Axle) {
+        let meff = self.effective_mass_kg(v);
+        let coast = -self.resistance_n(v, cond) / meff;
+        let st = self.evaluate(v, coast, ay, cond);
+        if !st.feasible() {
+            return (coast, st.limiting_axle());
+        }
+        let mut hi = coast;
+        let mut lo = coast - 4.0 * G_MPS2 * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2));
+        let mut axle = self.evaluate(v, lo, ay, cond).limiting_axle();
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            let st = self.evaluate(v, mid, ay, cond);
+            if st.feasible() {
+                hi = mid;
+            } else {
+                lo = mid;
+                axle = st.limiting_axle();
+            }
+            if hi - lo < 2e-4 {
+                break;
+            }
+        }
+        (hi, axle)
+    }
+
+    /// Road acceleration at full throttle from the engine alone:
+    /// `(F_drive(v) - R(v)) / m_eff`.
+    pub fn max_accel_power(&self, v: f64, cond: &Conditions) -> f64 {
+        let d = self.drive(v);
+        (d.force_n - self.resistance_n(v, cond)) / (self.mass_kg * (1.0 + d.mass_factor))
+    }
+
+    /// Top speed [m/s]: the highest speed at which full-throttle thrust still
+    /// beats the resistance, within the gearing's limit.
+    pub fn top_speed_mps(&self, cond: &Conditions) -> f64 {
+        let vmax = self.gearing_top_speed_mps;
+        let n = 400;
+        let mut last_ok = 0.0;
+        for i in 1..=n {
+            let v = vmax * i as f64 / n as f64;
+            if self.max_accel_power(v, cond) > 0.0 {
+                last_ok = v;
+            } else {
+                // Refine between last_ok and v.
+                let (mut lo, mut hi) = (last_ok, v);
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    if self.max_accel_power(mid, cond) > 0.0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                return lo;
+            }
+        }
+        vmax
     }
 
     /// The friction envelope at `speed_mps` as a closed polygon of
-    /// `(ax_mps2, ay_mps2)` points (ay from -max to +max, braking and
-    /// traction sides), for drawing the g-g diagram.
-    pub fn gg_envelope(&self, _speed_mps: f64, n: usize) -> Vec<(f64, f64)> {
-        let g = crate::G_MPS2 * self.mu;
-        (0..=n)
-            .map(|i| {
-                let t = i as f64 / n as f64 * 2.0 * std::f64::consts::PI;
-                (g * t.cos(), g * t.sin())
-            })
-            .collect()
+    /// `(ax_mps2, ay_mps2)` points: the traction side (tyres and engine) from
+    /// `-ay_max` to `+ay_max`, then the braking side back, on a flat road.
+    pub fn gg_envelope(&self, speed_mps: f64, n: usize) -> Vec<(f64, f64)> {
+        let cond = Conditions::flat(0.0);
+        let v = speed_mps.max(0.5);
+        let (ay_max, _) = self.max_lateral(v, &cond);
+        let n = n.max(4);
+        let power = self.max_accel_power(v, &cond);
+        let levels: Vec<f64> = (0..=n)
+            .map(|i| -ay_max + 2.0 * ay_max * i as f64 / n as f64)
+            .collect();
+        let mut pts = Vec::with_capacity(2 * n + 3);
+        for &ay in &levels {
+            let c = Conditions {
+                curvature_per_m: ay / (v * v),
+                ..cond
+            };
+            pts.push((self.max_accel_tyres(v, ay, &c).0.min(power), ay));
+        }
+        for &ay in levels.iter().rev() {
+            let c = Conditions {
+                curvature_per_m: ay / (v * v),
+                ..cond
+            };
+            pts.push((self.max_decel_tyres(v, ay, &c).0, ay));
+        }
+        pts.push(pts[0]);
+        pts
     }
 
     /// Slip angle of peak lateral grip of the front and rear axle [deg] at
     /// `speed_mps` in a straight line (static plus aerodynamic loads).
-    pub fn peak_slip_angles_deg(&self, _speed_mps: f64) -> (f64, f64) {
-        (6.0, 6.0)
+    pub fn peak_slip_angles_deg(&self, speed_mps: f64) -> (f64, f64) {
+        let (f, r, _) = self.loads(speed_mps, 0.0, 0.0, G_MPS2);
+        (
+            self.tyre_front
+                .peak_slip_angle(f[0], self.camber_front_deg)
+                .to_degrees(),
+            self.tyre_rear
+                .peak_slip_angle(r[0], self.camber_rear_deg)
+                .to_degrees(),
+        )
     }
 }

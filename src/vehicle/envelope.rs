@@ -1,0 +1,155 @@
+//! The g-g-V envelope: the vehicle model's limits tabulated once per car
+//! over speed and lateral acceleration, so the lap solver can interpolate
+//! instead of solving the full model at every station (Brayshaw & Harrison
+//! 2005; the "GGV map" of OpenLAP and TUM's laptime-simulation).
+//!
+//! Per speed `v_k` it holds the largest coasting lateral acceleration
+//! `ay_max(v_k)`, and at lateral levels `ay = ay_max sin(theta_j)`
+//! (`theta_j` evenly spaced in `[0, pi/2]`) the tyre-limited traction and
+//! braking accelerations. Spacing the levels in `theta` makes the
+//! friction-ellipse edge `ax ~ cos(theta)` close to linear in the
+//! interpolation variable. Engine power depends on speed only and is
+//! evaluated exactly at run time. The table is for a flat road of unit
+//! grip; grade, banking and grip factor are applied by scaling (see
+//! [`Envelope::scale`]); the exact solver mode handles them in the model.
+
+use super::{Axle, Conditions, VehicleModel};
+use crate::G_MPS2;
+
+/// Number of lateral levels per speed.
+const LEVELS: usize = 10;
+/// Number of speeds.
+const SPEEDS: usize = 36;
+/// Lowest tabulated speed [m/s]; below it the table is held.
+const V_MIN: f64 = 1.0;
+
+#[derive(Debug, Clone)]
+pub struct Envelope {
+    pub v_min_mps: f64,
+    pub dv_mps: f64,
+    pub top_speed_mps: f64,
+    ay_max: Vec<f64>,
+    ay_axle: Vec<Axle>,
+    ax_max: Vec<f64>,
+    ax_max_axle: Vec<Axle>,
+    ax_min: Vec<f64>,
+    ax_min_axle: Vec<Axle>,
+}
+
+impl Envelope {
+    /// Tabulate the envelope of `model`. Cost: `SPEEDS * (1 + 2*LEVELS)`
+    /// bisections of the full model.
+    pub fn build(model: &VehicleModel) -> Envelope {
+        let flat = Conditions::flat(0.0);
+        let top = model.top_speed_mps(&flat).max(V_MIN + 1.0);
+        let v_hi = top * 1.02 + 1.0;
+        let dv = (v_hi - V_MIN) / (SPEEDS - 1) as f64;
+        let mut e = Envelope {
+            v_min_mps: V_MIN,
+            dv_mps: dv,
+            top_speed_mps: top,
+            ay_max: Vec::with_capacity(SPEEDS),
+            ay_axle: Vec::with_capacity(SPEEDS),
+            ax_max: Vec::with_capacity(SPEEDS * LEVELS),
+            ax_max_axle: Vec::with_capacity(SPEEDS * LEVELS),
+            ax_min: Vec::with_capacity(SPEEDS * LEVELS),
+            ax_min_axle: Vec::with_capacity(SPEEDS * LEVELS),
+        };
+        for k in 0..SPEEDS {
+            let v = V_MIN + k as f64 * dv;
+            let (ay_max, axle) = model.max_lateral(v, &flat);
+            e.ay_max.push(ay_max);
+            e.ay_axle.push(axle);
+            for j in 0..LEVELS {
+                let theta = std::f64::consts::FRAC_PI_2 * j as f64 / (LEVELS - 1) as f64;
+                // Stay a hair inside the edge so the top level is feasible.
+                let ay = ay_max * theta.sin() * (1.0 - 1e-6);
+                let cond = Conditions {
+                    curvature_per_m: ay / (v * v),
+                    ..flat
+                };
+                let (a_hi, ax_axle) = model.max_accel_tyres(v, ay, &cond);
+                let (a_lo, an_axle) = model.max_decel_tyres(v, ay, &cond);
+                e.ax_max.push(a_hi);
+                e.ax_max_axle.push(ax_axle);
+                e.ax_min.push(a_lo);
+                e.ax_min_axle.push(an_axle);
+            }
+        }
+        e
+    }
+
+    /// Speed grid position: lower index and fraction.
+    #[inline]
+    fn speed_index(&self, v: f64) -> (usize, f64) {
+        let x = ((v - self.v_min_mps) / self.dv_mps).max(0.0);
+        let k = (x.floor() as usize).min(SPEEDS - 2);
+        (k, (x - k as f64).min(1.0))
+    }
+
+    /// Largest coasting lateral acceleration at `v` [m/s^2] on a flat road
+    /// of unit grip, and the axle that limits it.
+    #[inline]
+    pub fn ay_max(&self, v: f64) -> (f64, Axle) {
+        let (k, f) = self.speed_index(v);
+        let a = self.ay_max[k] + f * (self.ay_max[k + 1] - self.ay_max[k]);
+        (
+            a,
+            if f < 0.5 {
+                self.ay_axle[k]
+            } else {
+                self.ay_axle[k + 1]
+            },
+        )
+    }
+
+    #[inline]
+    fn level(&self, k: usize, ay: f64) -> (usize, f64) {
+        let amax = self.ay_max[k];
+        let r = if amax > 0.0 {
+            (ay / amax).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let x = r.asin() / std::f64::consts::FRAC_PI_2 * (LEVELS - 1) as f64;
+        let j = (x.floor() as usize).min(LEVELS - 2);
+        (j, (x - j as f64).min(1.0))
+    }
+
+    #[inline]
+    fn lookup(&self, table: &[f64], axles: &[Axle], v: f64, ay: f64) -> (f64, Axle) {
+        let (k, fv) = self.speed_index(v);
+        let at = |kk: usize| {
+            let (j, fj) = self.level(kk, ay);
+            let i = kk * LEVELS + j;
+            let val = table[i] + fj * (table[i + 1] - table[i]);
+            let axle = if fj < 0.5 { axles[i] } else { axles[i + 1] };
+            (val, axle)
+        };
+        let (a0, x0) = at(k);
+        let (a1, x1) = at(k + 1);
+        (a0 + fv * (a1 - a0), if fv < 0.5 { x0 } else { x1 })
+    }
+
+    /// Tyre-limited traction acceleration at `v` and `|ay|` (flat, unit grip).
+    #[inline]
+    pub fn ax_max_tyres(&self, v: f64, ay_abs: f64) -> (f64, Axle) {
+        self.lookup(&self.ax_max, &self.ax_max_axle, v, ay_abs)
+    }
+
+    /// Tyre-limited braking acceleration (negative) at `v` and `|ay|`.
+    #[inline]
+    pub fn ax_min_tyres(&self, v: f64, ay_abs: f64) -> (f64, Axle) {
+        self.lookup(&self.ax_min, &self.ax_min_axle, v, ay_abs)
+    }
+
+    /// Grip scale of a station relative to the table's flat road:
+    /// `grip * (m g_n + DF) / (m g + DF)`: tyre forces grow with the normal
+    /// load, aero load does not change with grade or banking.
+    #[inline]
+    pub fn scale(model: &VehicleModel, v: f64, an: f64, grip: f64) -> f64 {
+        let df = model.downforce_n(v);
+        let m = model.mass_kg;
+        grip * (m * an + df) / (m * G_MPS2 + df)
+    }
+}

@@ -1,0 +1,469 @@
+//! Physics of the vehicle model and the lap solver against closed forms.
+
+use apex::G_MPS2;
+use apex::car::{CarSpec, tyre::magic_formula, tyre::magic_formula_peak_slip};
+use apex::sim::{Limit, SimOptions, SolveMode, simulate};
+use apex::track::Track;
+use apex::vehicle::{Conditions, VehicleModel};
+
+/// The default GT3 with overrides.
+fn car_with(sets: &[&str]) -> apex::car::Car {
+    let mut spec = CarSpec::default_car();
+    for s in sets {
+        spec.set_assignment(s).unwrap();
+    }
+    spec.build().unwrap()
+}
+
+/// A car whose grip is exactly `mu * Fz` at any load and camber, with no
+/// aero, no rolling resistance, no rotating mass and an open differential:
+/// the point-mass closed forms must hold for it.
+const IDEAL: &[&str] = &[
+    "aero.downforce_area_m2=0.0",
+    "aero.drag_area_m2=0.0",
+    "tyre.load_sensitivity_per_n=0.0",
+    "tyre.rear.load_sensitivity_per_n=0.0",
+    "tyre.cornering_stiffness_per_rad=[30.0, 0.0]",
+    "tyre.camber_sensitivity_per_deg2=0.0",
+    "tyre.camber_sensitivity_x_per_deg2=0.0",
+    "tyre.rolling_resistance=0.0",
+    "powertrain.differential=\"open\"",
+    "powertrain.rotating_mass_factor=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+];
+
+#[test]
+fn magic_formula_known_points() {
+    // D = 2500 N, C = 1.6, BCD = 30000 N/rad, E = 0 -> B = 7.5.
+    let (d, c) = (2500.0, 1.6);
+    let b = 30000.0 / (c * d);
+    let f = magic_formula(0.1, b, c, d, 0.0);
+    assert!((f - 2142.7).abs() < 0.05, "F(0.1) = {f}");
+    let peak = magic_formula_peak_slip(b, c, 0.0);
+    assert!((peak - 0.1995).abs() < 5e-5, "peak slip = {peak}");
+    assert!((magic_formula(peak, b, c, d, 0.0) - 2500.0).abs() < 1e-6);
+    // The slope at the origin is the cornering stiffness BCD.
+    let slope = magic_formula(1e-7, b, c, d, 0.0) / 1e-7;
+    assert!((slope - 30000.0).abs() < 0.1, "slope {slope}");
+    // With E != 0 the peak is still where dF/dx = 0.
+    let e = 0.5;
+    let pe = magic_formula_peak_slip(b, c, e);
+    let h = 1e-5;
+    let left = magic_formula(pe - h, b, c, d, e);
+    let right = magic_formula(pe + h, b, c, d, e);
+    let mid = magic_formula(pe, b, c, d, e);
+    assert!(mid >= left && mid >= right && (mid - d).abs() < 1e-6);
+}
+
+#[test]
+fn skidpad_speed_is_sqrt_mu_g_r() {
+    let car = car_with(IDEAL);
+    let mu = car.tyre_front.mu_y;
+    for &r in &[15.0, 50.0, 150.0] {
+        let lap = simulate(
+            &car,
+            &Track::circle(r, 1.0),
+            &SimOptions {
+                step_m: 1.0,
+                mode: SolveMode::Exact,
+            },
+        )
+        .unwrap();
+        let expect = (mu * G_MPS2 * r).sqrt();
+        for s in &lap.samples {
+            assert!(
+                (s.v_mps - expect).abs() / expect < 2e-3,
+                "R={r}: v={} expected {expect}",
+                s.v_mps
+            );
+        }
+        let t_expect = 2.0 * std::f64::consts::PI * r / expect;
+        assert!((lap.lap_time_s - t_expect).abs() / t_expect < 2e-3);
+        // Envelope mode agrees.
+        let lap_e = simulate(
+            &car,
+            &Track::circle(r, 1.0),
+            &SimOptions {
+                step_m: 1.0,
+                mode: SolveMode::Envelope,
+            },
+        )
+        .unwrap();
+        assert!(
+            (lap_e.lap_time_s - t_expect).abs() / t_expect < 3e-3,
+            "envelope {} vs {t_expect}",
+            lap_e.lap_time_s
+        );
+    }
+}
+
+#[test]
+fn skidpad_with_downforce_matches_closed_form() {
+    // m v^2/R = mu (m g + k v^2)  =>  v^2 = mu m g / (m/R - mu k), k = rho ClA / 2.
+    // Aero balance equal to the weight split keeps both axles equally loaded.
+    let mut sets: Vec<&str> = IDEAL
+        .iter()
+        .copied()
+        .filter(|s| !s.starts_with("aero.downforce"))
+        .collect();
+    sets.push("aero.downforce_area_m2=2.4");
+    sets.push("aero.front_downforce_fraction=0.46");
+    let car = car_with(&sets);
+    let mu = car.tyre_front.mu_y;
+    let m = car.mass.total_kg;
+    let k = 0.5 * car.aero.air_density_kg_m3 * car.aero.downforce_area_m2;
+    for &r in &[40.0, 120.0] {
+        let v2 = mu * m * G_MPS2 / (m / r - mu * k);
+        let expect = v2.sqrt();
+        let lap = simulate(
+            &car,
+            &Track::circle(r, 2.0),
+            &SimOptions {
+                step_m: 2.0,
+                mode: SolveMode::Exact,
+            },
+        )
+        .unwrap();
+        let v = lap.samples[10].v_mps;
+        assert!(
+            (v - expect).abs() / expect < 2e-3,
+            "R={r}: v={v} expected {expect}"
+        );
+        // More than without downforce.
+        assert!(v > (mu * G_MPS2 * r).sqrt() * 1.03);
+    }
+}
+
+#[test]
+fn braking_distance_is_v2_over_2_mu_g() {
+    // Ideal brake distribution: the whole car decelerates at mu_x g.
+    let mut sets = IDEAL.to_vec();
+    sets.push("setup.brake_bias_front=0.58"); // overwritten below by removal
+    let mut spec = CarSpec::default_car();
+    for s in IDEAL {
+        spec.set_assignment(s).unwrap();
+    }
+    spec.doc
+        .get_mut("setup")
+        .unwrap()
+        .as_table_mut()
+        .unwrap()
+        .remove("brake_bias_front");
+    let car = spec.build().unwrap();
+    assert!(car.setup.brake_bias_front.is_none());
+    let model = VehicleModel::new(&car);
+    let mu_x = car.tyre_front.mu_x;
+    let (a, _) = model.max_decel_tyres(40.0, 0.0, &Conditions::flat(0.0));
+    assert!(
+        (a + mu_x * G_MPS2).abs() < 1e-2,
+        "decel {a} vs {}",
+        -mu_x * G_MPS2
+    );
+
+    // In a lap: a 600 m straight into a 10 m radius hairpin (open course).
+    let ds = 0.5;
+    let mut k = vec![0.0; (600.0 / ds) as usize];
+    k.extend(vec![0.1; (30.0 / ds) as usize]);
+    let mut track = Track::from_curvature("brake test", false, ds, &k);
+    track.start_speed_mps = 0.0;
+    let lap = simulate(
+        &car,
+        &track,
+        &SimOptions {
+            step_m: ds,
+            mode: SolveMode::Exact,
+        },
+    )
+    .unwrap();
+    let peak = lap
+        .samples
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.v_mps.total_cmp(&b.1.v_mps))
+        .unwrap()
+        .0;
+    let v_peak = lap.samples[peak].v_mps;
+    let corner_start = lap
+        .samples
+        .iter()
+        .position(|s| s.curvature_per_m > 0.05)
+        .unwrap();
+    let v_c = lap.samples[corner_start].v_mps;
+    let dist = lap.samples[corner_start].s_m - lap.samples[peak].s_m;
+    let expect = (v_peak * v_peak - v_c * v_c) / (2.0 * mu_x * G_MPS2);
+    assert!(
+        (dist - expect).abs() < 1.0 + 0.01 * expect,
+        "braking distance {dist} m, expected {expect} m"
+    );
+    assert!(lap.samples[peak + 2].brake > 0.9, "braking at the limit");
+}
+
+#[test]
+fn drag_limited_top_speed() {
+    // A constant-power engine: v_top solves P eta = 0.5 rho CdA v^3 (no rolling resistance).
+    let power_w = 300_000.0;
+    let curve: Vec<String> = (0..200)
+        .map(|i| {
+            let rpm = 1000.0 + i as f64 * 50.0;
+            format!(
+                "[{rpm:.1}, {:.4}]",
+                power_w / (rpm * 2.0 * std::f64::consts::PI / 60.0)
+            )
+        })
+        .collect();
+    let curve_set = format!("powertrain.torque_curve_rpm_nm=[{}]", curve.join(", "));
+    let mut sets: Vec<String> = IDEAL
+        .iter()
+        .filter(|s| !s.starts_with("aero.drag"))
+        .map(|s| s.to_string())
+        .collect();
+    sets.push("aero.drag_area_m2=0.8".into());
+    sets.push(curve_set);
+    sets.push("powertrain.shift_rpm=10900.0".into());
+    sets.push("powertrain.gear_ratios=[3.0, 2.2, 1.7, 1.38, 1.15, 0.75]".into());
+    let refs: Vec<&str> = sets.iter().map(|s| s.as_str()).collect();
+    let car = car_with(&refs);
+    let eta = car.powertrain.efficiency;
+    let expect = (2.0 * power_w * eta / (car.aero.air_density_kg_m3 * 0.8)).powf(1.0 / 3.0);
+    let model = VehicleModel::new(&car);
+    let v_top = model.top_speed_mps(&Conditions::flat(0.0));
+    assert!(
+        v_top < model.gearing_top_speed_mps,
+        "drag limited, not rev limited"
+    );
+    assert!(
+        (v_top - expect).abs() / expect < 5e-3,
+        "top speed {v_top} vs {expect}"
+    );
+    // A long straight reaches it (within 1 %) and never exceeds it.
+    let lap = simulate(
+        &car,
+        &Track::straight(8000.0, 10.0),
+        &SimOptions {
+            step_m: 10.0,
+            mode: SolveMode::Envelope,
+        },
+    )
+    .unwrap();
+    let vmax = lap.top_speed_mps();
+    assert!(
+        vmax <= expect * 1.005 && vmax > expect * 0.99,
+        "lap top speed {vmax} vs {expect}"
+    );
+}
+
+#[test]
+fn wheel_loads_sum_to_weight_plus_downforce_and_never_go_negative() {
+    let car = car_with(&["mass.cg_height_m=1.2"]); // tall: inside wheels lift
+    let model = VehicleModel::new(&car);
+    let w = car.mass.total_kg * G_MPS2;
+    for &(v, ax, ay) in &[
+        (20.0, 0.0, 0.0),
+        (50.0, -12.0, 8.0),
+        (30.0, 5.0, 15.0),
+        (60.0, 0.0, 25.0),
+    ] {
+        let st = model.evaluate(v, ax, ay, &Conditions::flat(ay / (v * v)));
+        let loads = VehicleModel::wheel_loads(&st, ay);
+        let sum: f64 = loads.iter().sum();
+        let expect = w + model.downforce_n(v);
+        assert!(
+            (sum - expect).abs() < 1e-6 * expect,
+            "sum {sum} vs {expect}"
+        );
+        assert!(
+            loads.iter().all(|&l| l >= 0.0 && l.is_finite()),
+            "{loads:?}"
+        );
+    }
+    // At 25 m/s^2 with a 1.2 m CG both inner wheels are off the ground.
+    let st = model.evaluate(60.0, 0.0, 25.0, &Conditions::flat(25.0 / 3600.0));
+    assert_eq!(st.front.fz[0], 0.0);
+    assert_eq!(st.rear.fz[0], 0.0);
+}
+
+#[test]
+fn longitudinal_and_lateral_transfer_formulas() {
+    let car = car_with(&["aero.downforce_area_m2=0.0"]);
+    let model = VehicleModel::new(&car);
+    let m = car.mass.total_kg;
+    let l = car.geometry.wheelbase_m;
+    let h = car.mass.cg_height_m;
+    // Longitudinal: m ax h / L moves from front to rear.
+    let (f0, r0, _) = model.loads(30.0, 0.0, 0.0, G_MPS2);
+    let (f1, r1, _) = model.loads(30.0, 8.0, 0.0, G_MPS2);
+    let dx = m * 8.0 * h / l;
+    assert!(((f0[0] + f0[1]) - (f1[0] + f1[1]) - dx).abs() < 1e-6);
+    assert!(((r1[0] + r1[1]) - (r0[0] + r0[1]) - dx).abs() < 1e-6);
+    // Lateral: dW_f/ay = (m/t_f)(H K_f/(K_f+K_r) + (b/L) z_f).
+    let (kf, kr) = car.roll_stiffness_nm_per_rad();
+    let (a, b) = (car.a_m(), car.b_m());
+    let zf = car.suspension.roll_centre_front_m;
+    let zr = car.suspension.roll_centre_rear_m;
+    let hh = h - (zf + (zr - zf) * a / l);
+    let ay = 10.0;
+    let dwf = m / car.geometry.track_front_m * (hh * kf / (kf + kr) + b / l * zf) * ay;
+    let dwr = m / car.geometry.track_rear_m * (hh * kr / (kf + kr) + a / l * zr) * ay;
+    let (f, r, _) = model.loads(30.0, 0.0, ay, G_MPS2);
+    assert!(
+        ((f[1] - f[0]) / 2.0 - dwf).abs() < 1e-6,
+        "front transfer {} vs {dwf}",
+        (f[1] - f[0]) / 2.0
+    );
+    assert!(((r[1] - r[0]) / 2.0 - dwr).abs() < 1e-6);
+    // Total lateral transfer equals m ay h / t for equal tracks (moment balance).
+}
+
+#[test]
+fn exact_and_envelope_modes_agree() {
+    let spec = CarSpec::default_car();
+    let car = spec.build().unwrap();
+    let track = apex::track::default_track();
+    let e = simulate(
+        &car,
+        &track,
+        &SimOptions {
+            step_m: 5.0,
+            mode: SolveMode::Envelope,
+        },
+    )
+    .unwrap();
+    let x = simulate(
+        &car,
+        &track,
+        &SimOptions {
+            step_m: 5.0,
+            mode: SolveMode::Exact,
+        },
+    )
+    .unwrap();
+    let rel = (e.lap_time_s - x.lap_time_s).abs() / x.lap_time_s;
+    assert!(
+        rel < 2e-3,
+        "envelope {} s vs exact {} s",
+        e.lap_time_s,
+        x.lap_time_s
+    );
+    // Station speeds agree within 1.5 %.
+    for (a, b) in e.samples.iter().zip(&x.samples) {
+        assert!(
+            (a.v_mps - b.v_mps).abs() <= 0.015 * b.v_mps + 0.05,
+            "at {} m: {} vs {}",
+            a.s_m,
+            a.v_mps,
+            b.v_mps
+        );
+    }
+}
+
+#[test]
+fn combined_accelerations_stay_inside_the_envelope() {
+    let car = CarSpec::default_car().build().unwrap();
+    let lap = simulate(&car, &apex::track::default_track(), &SimOptions::default()).unwrap();
+    for s in &lap.samples {
+        assert!(
+            s.util_front <= 1.03 && s.util_rear <= 1.03,
+            "at {} m: utilisation {} / {}",
+            s.s_m,
+            s.util_front,
+            s.util_rear
+        );
+    }
+    // Closed lap: periodic.
+    let first = lap.samples.first().unwrap().v_mps;
+    let last = lap.samples.last().unwrap().v_mps;
+    assert!(
+        (first - last).abs() < 0.05 * first.max(last),
+        "start {first} vs finish {last}"
+    );
+}
+
+fn lap_time(car: &apex::car::Car) -> f64 {
+    simulate(car, &apex::track::default_track(), &SimOptions::default())
+        .unwrap()
+        .lap_time_s
+}
+
+#[test]
+fn more_power_is_never_slower_and_more_grip_is_faster() {
+    let base = car_with(&[]);
+    let t0 = lap_time(&base);
+    let strong = car_with(&[
+        "powertrain.torque_curve_rpm_nm=[[3000.0, 504.0], [6000.0, 624.0], [8500.0, 564.0]]",
+    ]);
+    let t1 = lap_time(&strong);
+    assert!(t1 < t0, "20 % more torque: {t1} vs {t0}");
+    let grippy = car_with(&["tyre.mu_y=1.75", "tyre.mu_x=1.65"]);
+    let t2 = lap_time(&grippy);
+    assert!(t2 < t0 - 0.3, "more grip: {t2} vs {t0}");
+    let heavy = car_with(&["mass.total_kg=1500.0"]);
+    assert!(lap_time(&heavy) > t0);
+}
+
+#[test]
+fn stiffer_front_bar_moves_mid_corner_balance_to_understeer() {
+    let track = apex::track::default_track();
+    let bal = |arb: f64| {
+        let car = car_with(&[&format!("setup.arb_front_nm_per_deg={arb}")]);
+        simulate(&car, &track, &SimOptions::default())
+            .unwrap()
+            .balance_deg()
+            .mid
+    };
+    let soft = bal(500.0);
+    let mid = bal(1500.0);
+    let stiff = bal(4000.0);
+    assert!(
+        soft < mid && mid < stiff,
+        "mid balance {soft} < {mid} < {stiff}"
+    );
+}
+
+#[test]
+fn rearward_brake_bias_makes_the_rear_saturate_first() {
+    let track = apex::track::default_track();
+    let counts = |bias: f64| {
+        let car = car_with(&[&format!("setup.brake_bias_front={bias}")]);
+        let lap = simulate(&car, &track, &SimOptions::default()).unwrap();
+        let f = lap
+            .samples
+            .iter()
+            .filter(|s| s.limit == Limit::BrakingFront)
+            .count();
+        let r = lap
+            .samples
+            .iter()
+            .filter(|s| s.limit == Limit::BrakingRear)
+            .count();
+        (f, r, lap.lap_time_s)
+    };
+    let (f_fwd, r_fwd, _) = counts(0.70);
+    let (f_rwd, r_rwd, _) = counts(0.40);
+    assert!(
+        f_fwd > 0 && r_fwd == 0,
+        "forward bias: front saturates ({f_fwd} front, {r_fwd} rear)"
+    );
+    assert!(
+        r_rwd > 0 && f_rwd == 0,
+        "rearward bias: rear saturates ({f_rwd} front, {r_rwd} rear)"
+    );
+}
+
+#[test]
+fn locked_differential_adds_understeer_in_slow_corners() {
+    let track = Track::circle(15.0, 1.0);
+    let bal = |diff: &str| {
+        let car = car_with(&[&format!("powertrain.differential=\"{diff}\"")]);
+        simulate(
+            &car,
+            &track,
+            &SimOptions {
+                step_m: 1.0,
+                mode: SolveMode::Envelope,
+            },
+        )
+        .unwrap()
+        .samples[5]
+            .balance_deg()
+    };
+    assert!(bal("locked") > bal("lsd") && bal("lsd") > bal("open"));
+}
