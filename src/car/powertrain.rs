@@ -75,6 +75,19 @@ impl Powertrain {
             / (top * self.final_drive)
     }
 
+    /// Full-throttle state in a given gear (1-based) at road speed `v`.
+    pub fn drive_in_gear(&self, gear: u8, v_mps: f64, tyre_radius_m: f64) -> DriveState {
+        let i = (gear.max(1) as usize - 1).min(self.gear_ratios.len() - 1);
+        let ratio = self.gear_ratios[i] * self.final_drive;
+        let rpm = v_mps.max(0.0) * ratio / tyre_radius_m * 60.0 / (2.0 * std::f64::consts::PI);
+        DriveState {
+            gear: (i + 1) as u8,
+            rpm,
+            force_n: self.torque_nm(rpm) * ratio * self.efficiency / tyre_radius_m,
+            mass_factor: self.rotating_mass_factor.get(i).copied().unwrap_or(0.0),
+        }
+    }
+
     /// Best gear at road speed `v`: the one giving the most tractive force
     /// `F = T(rpm)*i_g*i_f*eta/r` with `rpm = v*i_g*i_f/r * 60/(2 pi)` within
     /// the shift rpm (an ideal driver shifting for maximum thrust).

@@ -101,7 +101,12 @@ impl TyreParams {
 #[inline]
 pub fn magic_formula(x: f64, b: f64, c: f64, d: f64, e: f64) -> f64 {
     let bx = b * x;
-    d * (c * (bx - e * (bx - bx.atan())).atan()).sin()
+    let inner = if e == 0.0 {
+        bx
+    } else {
+        bx - e * (bx - bx.atan())
+    };
+    d * (c * inner.atan()).sin()
 }
 
 /// Slip at which the Magic Formula peaks. For `E = 0` it is

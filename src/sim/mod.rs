@@ -366,16 +366,21 @@ impl Simulator {
         } else {
             0
         };
+        // On a closed lap each pass starts at the slowest station and goes
+        // round until it meets its own first-lap values again (from there on
+        // it would repeat them): the solution is periodic.
         if closed {
             let mut v = vlim[start];
             for step in 0..2 * n {
                 let i = (start + step) % n;
                 let j = (i + 1) % n;
                 let next = heun(v, i, j, true).min(vlim[j]);
+                if step >= n && (next - vf[j]).abs() < 1e-9 {
+                    break;
+                }
                 vf[j] = next;
                 v = next;
             }
-            vf[start] = vf[start].min(vlim[start]);
         } else {
             vf[0] = tr.start_speed_mps.min(vlim[0]);
             for i in 0..segments {
@@ -391,6 +396,9 @@ impl Simulator {
                 let j = (start + n - step % n) % n;
                 let i = (j + n - 1) % n;
                 let prev = heun(v, i, j, false).min(vlim[i]);
+                if step >= n && (prev - vb[i]).abs() < 1e-9 {
+                    break;
+                }
                 vb[i] = prev;
                 v = prev;
             }

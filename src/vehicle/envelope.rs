@@ -6,9 +6,9 @@
 //! Per speed `v_k` it holds the largest coasting lateral acceleration
 //! `ay_max(v_k)`, and at lateral levels `ay = ay_max sin(theta_j)`
 //! (`theta_j` evenly spaced in `[0, pi/2]`) the tyre-limited traction and
-//! braking accelerations. Spacing the levels in `theta` makes the
-//! friction-ellipse edge `ax ~ cos(theta)` close to linear in the
-//! interpolation variable. Engine power depends on speed only and is
+//! braking accelerations. Spacing the levels in `theta` puts them closer
+//! together near `ay_max`, where the friction-ellipse edge
+//! `ax ~ sqrt(1 - (ay/ay_max)^2)` bends fastest. Engine power depends on speed only and is
 //! evaluated exactly at run time. The table is for a flat road of unit
 //! grip; grade, banking and grip factor are applied by scaling (see
 //! [`Envelope::scale`]); the exact solver mode handles them in the model.
@@ -34,6 +34,8 @@ pub struct Envelope {
     ax_max_axle: Vec<Axle>,
     ax_min: Vec<f64>,
     ax_min_axle: Vec<Axle>,
+    /// `sin(theta_j)` of the lateral levels.
+    sin_levels: [f64; LEVELS],
 }
 
 impl Envelope {
@@ -54,6 +56,9 @@ impl Envelope {
             ax_max_axle: Vec::with_capacity(SPEEDS * LEVELS),
             ax_min: Vec::with_capacity(SPEEDS * LEVELS),
             ax_min_axle: Vec::with_capacity(SPEEDS * LEVELS),
+            sin_levels: std::array::from_fn(|j| {
+                (std::f64::consts::FRAC_PI_2 * j as f64 / (LEVELS - 1) as f64).sin()
+            }),
         };
         for k in 0..SPEEDS {
             let v = V_MIN + k as f64 * dv;
@@ -61,9 +66,8 @@ impl Envelope {
             e.ay_max.push(ay_max);
             e.ay_axle.push(axle);
             for j in 0..LEVELS {
-                let theta = std::f64::consts::FRAC_PI_2 * j as f64 / (LEVELS - 1) as f64;
                 // Stay a hair inside the edge so the top level is feasible.
-                let ay = ay_max * theta.sin() * (1.0 - 1e-6);
+                let ay = ay_max * e.sin_levels[j] * (1.0 - 1e-6);
                 let cond = Conditions {
                     curvature_per_m: ay / (v * v),
                     ..flat
@@ -103,6 +107,9 @@ impl Envelope {
         )
     }
 
+    /// Lateral level cell of `ay` at speed index `k`: the levels are at
+    /// `ay_max sin(theta_j)`; within a cell the value is interpolated
+    /// linearly in `ay` (no trigonometry on the hot path).
     #[inline]
     fn level(&self, k: usize, ay: f64) -> (usize, f64) {
         let amax = self.ay_max[k];
@@ -111,9 +118,12 @@ impl Envelope {
         } else {
             1.0
         };
-        let x = r.asin() / std::f64::consts::FRAC_PI_2 * (LEVELS - 1) as f64;
-        let j = (x.floor() as usize).min(LEVELS - 2);
-        (j, (x - j as f64).min(1.0))
+        let mut j = 0;
+        while j < LEVELS - 2 && r > self.sin_levels[j + 1] {
+            j += 1;
+        }
+        let (a, b) = (self.sin_levels[j], self.sin_levels[j + 1]);
+        (j, ((r - a) / (b - a)).clamp(0.0, 1.0))
     }
 
     #[inline]

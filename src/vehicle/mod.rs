@@ -83,6 +83,7 @@ impl Conditions {
 
 /// Forces and capacity of one axle at an operating point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// (Default: an unloaded axle.)
 pub struct AxleState {
     /// Loads of the inner and outer tyre [N].
     pub fz: [f64; 2],
@@ -104,6 +105,8 @@ pub struct AxleState {
     pub fy_capacity_pure: f64,
     /// False when a tyre's longitudinal force exceeds its peak.
     pub longitudinal_ok: bool,
+    /// The two tyres' lateral curves at this load case (derated).
+    pub curves: AxleCurves,
 }
 
 impl AxleState {
@@ -128,18 +131,19 @@ impl AxleState {
         (ux * ux + uy * uy).sqrt()
     }
 
-    /// How far beyond the limit the axle is, 0 when feasible (for choosing the
-    /// limiting axle).
-    pub fn excess(&self) -> f64 {
-        let lx = if self.longitudinal_ok { 0.0 } else { 1.0 };
-        let ly = if self.fy_capacity > 0.0 {
-            (self.fy_demand / self.fy_capacity - 1.0).max(0.0)
-        } else if self.fy_demand > 0.0 {
-            1.0
+    /// Distance to the axle's limit as a force [N]: `Fy_cap - Fy` when the
+    /// tyres can give their longitudinal force, otherwise `-Fy` less the
+    /// longitudinal excess. Continuous across the limit where both tyres are
+    /// equally used, so root finders can use it.
+    pub fn margin_n(&self) -> f64 {
+        if self.longitudinal_ok {
+            self.fy_capacity - self.fy_demand
         } else {
-            0.0
-        };
-        lx + ly
+            let excess = (0..2)
+                .map(|i| self.fx[i].abs() - self.fx_max[i])
+                .fold(0.0, f64::max);
+            -self.fy_demand - excess
+        }
     }
 }
 
@@ -163,13 +167,18 @@ impl PointState {
         self.front.feasible() && self.rear.feasible()
     }
 
-    /// The axle that is further beyond its limit (the one that limits).
+    /// The axle closer to (or further beyond) its limit: the one that limits.
     pub fn limiting_axle(&self) -> Axle {
-        if self.front.excess() >= self.rear.excess() {
+        if self.front.margin_n() <= self.rear.margin_n() {
             Axle::Front
         } else {
             Axle::Rear
         }
+    }
+
+    /// The smaller axle margin [N] (>= 0 when feasible).
+    pub fn margin_n(&self) -> f64 {
+        self.front.margin_n().min(self.rear.margin_n())
     }
 }
 
@@ -220,137 +229,227 @@ pub struct VehicleModel {
     pub locking: f64,
     /// Top speed allowed by the gearing (shift rpm in top gear) [m/s].
     pub gearing_top_speed_mps: f64,
+    /// Best gear every [`GEAR_TABLE_STEP_MPS`] of road speed, so that the
+    /// hot path evaluates one gear instead of searching all of them.
+    gear_table: Vec<u8>,
 }
 
-/// Magic-Formula lateral force of one tyre and its slope, with the peak
-/// derated by `derate`: returns `(F, dF/dalpha)`.
-#[inline]
-fn fy_and_slope(t: &Tyre, alpha: f64, fz: f64, camber: f64, derate: f64) -> (f64, f64) {
-    if fz <= 0.0 || derate <= 0.0 {
-        return (0.0, 0.0);
-    }
-    let (b, c, d, e) = t.lateral_coefficients(fz, camber);
-    let bx = b * alpha;
-    let inner = bx - e * (bx - bx.atan());
-    let phi = c * inner.atan();
-    let dinner = b * (1.0 - e + e / (1.0 + bx * bx));
-    let dphi = c * dinner / (1.0 + inner * inner);
-    (derate * d * phi.sin(), derate * d * phi.cos() * dphi)
+/// Speed resolution of the gear table [m/s].
+const GEAR_TABLE_STEP_MPS: f64 = 0.25;
+
+/// Magic-Formula coefficients of one tyre at one load case, with the
+/// friction-ellipse derate and the surface grip folded into the peak `d`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LateralCurve {
+    pub b: f64,
+    pub c: f64,
+    pub d: f64,
+    pub e: f64,
+    /// Slip angle of the peak [rad].
+    pub peak_rad: f64,
 }
 
-/// Highest lateral force two tyres at a common slip angle can give, and that
-/// slip angle: the maximum of `F_in(alpha) + F_out(alpha)`, which lies
-/// between the two tyres' own peak slip angles (each curve rises up to its
-/// peak), found by golden-section search.
-pub fn axle_capacity(
-    t: &Tyre,
-    fz: [f64; 2],
-    camber: [f64; 2],
-    derate: [f64; 2],
-    grip: f64,
-) -> (f64, f64) {
-    let mut peaks = [0.0f64; 2];
-    let mut live = 0;
-    for i in 0..2 {
-        if fz[i] > 0.0 && derate[i] > 0.0 {
-            peaks[live] = t.peak_slip_angle(fz[i], camber[i]);
-            live += 1;
+impl LateralCurve {
+    /// The curve of tyre `t` at load `fz` and camber, scaled by `scale`
+    /// (derate times grip); `None` for an unloaded or fully derated tyre.
+    #[inline]
+    pub fn new(t: &Tyre, fz: f64, camber: f64, scale: f64) -> Option<LateralCurve> {
+        if fz <= 0.0 || scale <= 0.0 {
+            return None;
         }
+        let (b, c, d, e) = t.lateral_coefficients(fz, camber);
+        Some(LateralCurve {
+            b,
+            c,
+            d: d * scale,
+            e,
+            peak_rad: crate::car::tyre::magic_formula_peak_slip(b, c, e),
+        })
     }
-    if live == 0 {
-        return (0.0, 0.0);
-    }
-    let sum = |a: f64| {
-        grip * (fy_and_slope(t, a, fz[0], camber[0], derate[0]).0
-            + fy_and_slope(t, a, fz[1], camber[1], derate[1]).0)
-    };
-    if live == 1 {
-        return (sum(peaks[0]), peaks[0]);
-    }
-    let (mut lo, mut hi) = if peaks[0] < peaks[1] {
-        (peaks[0], peaks[1])
-    } else {
-        (peaks[1], peaks[0])
-    };
-    if hi - lo < 1e-6 {
-        return (sum(lo), lo);
-    }
-    const R: f64 = 0.618_033_988_749_894_9;
-    let mut x1 = hi - R * (hi - lo);
-    let mut x2 = lo + R * (hi - lo);
-    let mut f1 = sum(x1);
-    let mut f2 = sum(x2);
-    for _ in 0..14 {
-        if f1 < f2 {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + R * (hi - lo);
-            f2 = sum(x2);
+
+    /// Force and slope `(F, dF/dalpha)` at slip angle `alpha`.
+    #[inline]
+    pub fn eval(&self, alpha: f64) -> (f64, f64) {
+        let bx = self.b * alpha;
+        let inner = if self.e == 0.0 {
+            bx
         } else {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - R * (hi - lo);
-            f1 = sum(x1);
-        }
+            bx - self.e * (bx - bx.atan())
+        };
+        let phi = self.c * inner.atan();
+        let dinner = self.b * (1.0 - self.e + self.e / (1.0 + bx * bx));
+        let dphi = self.c * dinner / (1.0 + inner * inner);
+        let (sin, cos) = phi.sin_cos();
+        (self.d * sin, self.d * cos * dphi)
     }
-    if f1 > f2 { (f1, x1) } else { (f2, x2) }
+
+    #[inline]
+    fn force(&self, alpha: f64) -> f64 {
+        crate::car::tyre::magic_formula(alpha, self.b, self.c, self.d, self.e)
+    }
 }
 
-/// Slip angle at which the axle gives `fy` on the rising branch of its
-/// curve: Newton's method on `F_in + F_out - fy` from the linear estimate
-/// `fy / sum(C)`, kept inside `[0, alpha_cap]` by bisection. Above capacity
-/// it returns `alpha_cap` (the axle is sliding at its peak).
-pub fn axle_slip_for_force(
-    t: &Tyre,
-    fz: [f64; 2],
-    camber: [f64; 2],
-    derate: [f64; 2],
-    grip: f64,
-    fy: f64,
-    cap: (f64, f64),
-) -> f64 {
-    let (fy_cap, alpha_cap) = cap;
-    if fy <= 0.0 {
-        return 0.0;
+/// The two tyres of an axle at one load case.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AxleCurves(pub [Option<LateralCurve>; 2]);
+
+impl AxleCurves {
+    pub fn new(t: &Tyre, fz: [f64; 2], camber: [f64; 2], scale: [f64; 2]) -> AxleCurves {
+        AxleCurves([
+            LateralCurve::new(t, fz[0], camber[0], scale[0]),
+            LateralCurve::new(t, fz[1], camber[1], scale[1]),
+        ])
     }
-    if fy >= fy_cap {
-        return alpha_cap;
+
+    #[inline]
+    fn sum(&self, alpha: f64) -> f64 {
+        self.0.iter().flatten().map(|c| c.force(alpha)).sum()
     }
-    let eval = |a: f64| {
-        let (f0, d0) = fy_and_slope(t, a, fz[0], camber[0], derate[0]);
-        let (f1, d1) = fy_and_slope(t, a, fz[1], camber[1], derate[1]);
-        (grip * (f0 + f1) - fy, grip * (d0 + d1))
-    };
-    let (_, slope0) = eval(0.0);
-    let (mut lo, mut hi) = (0.0, alpha_cap);
-    let mut a = if slope0 > 0.0 {
-        (fy / slope0).min(alpha_cap)
-    } else {
-        0.5 * alpha_cap
-    };
-    for _ in 0..40 {
-        let (f, d) = eval(a);
-        if f.abs() < 1e-3 * fy.max(1.0) * 1e-3 {
-            break;
+
+    /// Highest lateral force the two tyres give at a common slip angle, and
+    /// that slip angle: the maximum of `F_in(alpha) + F_out(alpha)`, which
+    /// lies between the two tyres' own peak slip angles (each curve rises up
+    /// to its peak), found by golden-section search.
+    pub fn capacity(&self) -> (f64, f64) {
+        let live: Vec<&LateralCurve> = self.0.iter().flatten().collect();
+        match live.len() {
+            0 => (0.0, 0.0),
+            1 => (live[0].d, live[0].peak_rad),
+            _ => {
+                let (mut lo, mut hi) = (
+                    live[0].peak_rad.min(live[1].peak_rad),
+                    live[0].peak_rad.max(live[1].peak_rad),
+                );
+                if hi - lo < 1e-7 {
+                    return (self.sum(lo), lo);
+                }
+                const R: f64 = 0.618_033_988_749_894_9;
+                let mut x1 = hi - R * (hi - lo);
+                let mut x2 = lo + R * (hi - lo);
+                let mut f1 = self.sum(x1);
+                let mut f2 = self.sum(x2);
+                // The bracket is narrow and the sum is flat at its top: seven
+                // reductions leave 3 % of it, a force error of order 1e-5.
+                for _ in 0..7 {
+                    if f1 < f2 {
+                        lo = x1;
+                        x1 = x2;
+                        f1 = f2;
+                        x2 = lo + R * (hi - lo);
+                        f2 = self.sum(x2);
+                    } else {
+                        hi = x2;
+                        x2 = x1;
+                        f2 = f1;
+                        x1 = hi - R * (hi - lo);
+                        f1 = self.sum(x1);
+                    }
+                }
+                if f1 > f2 { (f1, x1) } else { (f2, x2) }
+            }
         }
-        if f > 0.0 {
-            hi = a;
+    }
+
+    /// Slip angle at which the axle gives `fy` on the rising branch of its
+    /// curve: Newton's method on `F_in + F_out - fy` from the linear estimate
+    /// `fy / sum(C)`, kept inside `[0, alpha_cap]` by bisection. At or above
+    /// capacity it returns `alpha_cap` (the axle slides at its peak).
+    pub fn slip_for_force(&self, fy: f64, cap: (f64, f64)) -> f64 {
+        let (fy_cap, alpha_cap) = cap;
+        if fy <= 0.0 {
+            return 0.0;
+        }
+        if fy >= fy_cap {
+            return alpha_cap;
+        }
+        let eval = |a: f64| {
+            let mut f = -fy;
+            let mut d = 0.0;
+            for c in self.0.iter().flatten() {
+                let (fi, di) = c.eval(a);
+                f += fi;
+                d += di;
+            }
+            (f, d)
+        };
+        let slope0 = eval(0.0).1;
+        let (mut lo, mut hi) = (0.0, alpha_cap);
+        let mut a = if slope0 > 0.0 {
+            (fy / slope0).min(alpha_cap)
         } else {
-            lo = a;
-        }
-        let mut next = if d > 0.0 { a - f / d } else { 0.5 * (lo + hi) };
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
-        }
-        if (next - a).abs() < 1e-10 {
+            0.5 * alpha_cap
+        };
+        for _ in 0..40 {
+            let (f, d) = eval(a);
+            if f.abs() < 1e-6 * fy.max(1.0) {
+                break;
+            }
+            if f > 0.0 {
+                hi = a;
+            } else {
+                lo = a;
+            }
+            let mut next = if d > 0.0 { a - f / d } else { 0.5 * (lo + hi) };
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            if (next - a).abs() < 1e-10 {
+                a = next;
+                break;
+            }
             a = next;
+        }
+        a
+    }
+}
+
+/// The edge of a feasible interval: `margin(lo) >= 0`, `margin(hi) < 0`,
+/// and `margin` continuous in between. Illinois (modified regula falsi)
+/// iterations to `tol`, returning the feasible end.
+fn find_edge(mut lo: f64, mut hi: f64, tol: f64, margin: impl Fn(f64) -> f64) -> f64 {
+    let mut f_lo = margin(lo);
+    let mut f_hi = margin(hi);
+    if f_lo < 0.0 {
+        return lo;
+    }
+    if f_hi >= 0.0 {
+        return hi;
+    }
+    let mut side = 0i8;
+    for _ in 0..60 {
+        if (hi - lo).abs() <= tol {
             break;
         }
-        a = next;
+        let mut x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+        // Keep the step well inside the bracket.
+        let w = hi - lo;
+        let (a, b) = if w > 0.0 {
+            (lo + 1e-3 * w, hi - 1e-3 * w)
+        } else {
+            (hi - 1e-3 * w, lo + 1e-3 * w)
+        };
+        if !x.is_finite() {
+            x = 0.5 * (lo + hi);
+        }
+        x = x.clamp(a.min(b), a.max(b));
+        let fx = margin(x);
+        if fx >= 0.0 {
+            lo = x;
+            f_lo = fx;
+            if side == 1 {
+                f_hi *= 0.5;
+            }
+            side = 1;
+        } else {
+            hi = x;
+            f_hi = fx;
+            if side == -1 {
+                f_lo *= 0.5;
+            }
+            side = -1;
+        }
     }
-    a
+    lo
 }
 
 impl VehicleModel {
@@ -401,6 +500,17 @@ impl VehicleModel {
             drive_front_share: car.powertrain.front_share(),
             locking: car.powertrain.locking(),
             gearing_top_speed_mps: car.powertrain.max_speed_mps(car.tyre_rear.radius_m),
+            gear_table: {
+                let top = car.powertrain.max_speed_mps(car.tyre_rear.radius_m);
+                let n = (top / GEAR_TABLE_STEP_MPS).ceil() as usize + 2;
+                (0..n)
+                    .map(|i| {
+                        car.powertrain
+                            .drive(i as f64 * GEAR_TABLE_STEP_MPS, car.tyre_rear.radius_m)
+                            .gear
+                    })
+                    .collect()
+            },
         }
     }
 
@@ -426,10 +536,26 @@ impl VehicleModel {
             + self.mass_kg * cond.gravity_along_mps2
     }
 
-    /// Full-throttle drive state at `v` (best gear).
+    /// Full-throttle drive state at `v` in the best gear (the gear that
+    /// gives the most thrust, looked up from a table at 0.25 m/s; between
+    /// two table speeds the higher-thrust of their two gears is used).
     #[inline]
     pub fn drive(&self, v: f64) -> crate::car::DriveState {
-        self.powertrain.drive(v, self.tyre_radius_m)
+        let x = (v.max(0.0) / GEAR_TABLE_STEP_MPS) as usize;
+        if x + 1 >= self.gear_table.len() {
+            return self.powertrain.drive(v, self.tyre_radius_m);
+        }
+        let (g0, g1) = (self.gear_table[x], self.gear_table[x + 1]);
+        let d0 = self.powertrain.drive_in_gear(g0, v, self.tyre_radius_m);
+        if g0 == g1 {
+            return d0;
+        }
+        let d1 = self.powertrain.drive_in_gear(g1, v, self.tyre_radius_m);
+        if d1.force_n / (1.0 + d1.mass_factor) > d0.force_n / (1.0 + d0.mass_factor) {
+            d1
+        } else {
+            d0
+        }
     }
 
     /// Effective mass for longitudinal acceleration at `v` [kg]: `m (1 + f_gear)`.
@@ -601,11 +727,14 @@ impl VehicleModel {
             |t: &Tyre, fz: [f64; 2], cam: [f64; 2], fx_axle: f64, lock: Option<f64>, fy: f64| {
                 let (fx, fx_max, derate, ok) =
                     self.axle_longitudinal(t, fz, cam, fx_axle, lock, grip);
-                let (cap, alpha) = axle_capacity(t, fz, cam, derate, grip);
-                let pure = if derate == [1.0, 1.0] {
-                    cap
+                let curves = AxleCurves::new(t, fz, cam, [derate[0] * grip, derate[1] * grip]);
+                let (cap, alpha) = curves.capacity();
+                // A derate scales a curve about the origin, so with equal
+                // derates the pure capacity is the derated one divided by it.
+                let pure = if (derate[0] - derate[1]).abs() < 1e-12 && derate[0] > 0.0 {
+                    cap / derate[0]
                 } else {
-                    axle_capacity(t, fz, cam, [1.0, 1.0], grip).0
+                    AxleCurves::new(t, fz, cam, [grip, grip]).capacity().0
                 };
                 AxleState {
                     fz,
@@ -618,6 +747,7 @@ impl VehicleModel {
                     alpha_at_capacity_rad: alpha,
                     fy_capacity_pure: pure,
                     longitudinal_ok: ok,
+                    curves,
                 }
             };
         PointState {
@@ -635,22 +765,11 @@ impl VehicleModel {
     /// axle's lateral force; `delta = L kappa + alpha_f - alpha_r`.
     pub fn balance(&self, st: &PointState, cond: &Conditions, ay: f64) -> Balance {
         let sign = if ay >= 0.0 { 1.0 } else { -1.0 };
-        let g = cond.grip;
-        let af = axle_slip_for_force(
-            &self.tyre_front,
-            st.front.fz,
-            st.front.camber_deg,
-            st.front.derate,
-            g,
+        let af = st.front.curves.slip_for_force(
             st.front.fy_demand,
             (st.front.fy_capacity, st.front.alpha_at_capacity_rad),
         );
-        let ar = axle_slip_for_force(
-            &self.tyre_rear,
-            st.rear.fz,
-            st.rear.camber_deg,
-            st.rear.derate,
-            g,
+        let ar = st.rear.curves.slip_for_force(
             st.rear.fy_demand,
             (st.rear.fy_capacity, st.rear.alpha_at_capacity_rad),
         );
@@ -672,8 +791,8 @@ impl VehicleModel {
 
     /// Largest lateral acceleration the car can hold at speed `v` without
     /// tyre longitudinal force (coasting: `ax = -R/m_eff`), and the axle
-    /// that limits it. Bisection on `ay` (the feasible set is an interval
-    /// from zero).
+    /// that limits it: the edge of the feasible interval `[0, ay_max]`,
+    /// found by regula falsi on the axle margin.
     pub fn max_lateral(&self, v: f64, cond: &Conditions) -> (f64, Axle) {
         let ax = -self.resistance_n(v, cond) / self.effective_mass_kg(v);
         let sign = if cond.curvature_per_m >= 0.0 {
@@ -691,86 +810,33 @@ impl VehicleModel {
             * self.tyre_front.mu_y.max(self.tyre_rear.mu_y).max(0.1)
             * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2))
             * cond.grip.max(0.05);
-        let mut lo = 0.0;
-        let mut hi = upper;
-        let mut axle = Axle::Front;
-        if self.evaluate(v, ax, sign * hi, &at(hi)).feasible() {
-            return (hi, Axle::Front);
-        }
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            let st = self.evaluate(v, ax, sign * mid, &at(mid));
-            if st.feasible() {
-                lo = mid;
-            } else {
-                hi = mid;
-                axle = st.limiting_axle();
-            }
-            if hi - lo < 1e-4 {
-                break;
-            }
-        }
-        if lo == 0.0 {
-            axle = self.evaluate(v, ax, sign * hi, &at(hi)).limiting_axle();
-        }
-        (lo, axle)
+        let ay = find_edge(0.0, upper, 1e-5 * upper, |ay| {
+            self.evaluate(v, ax, sign * ay, &at(ay)).margin_n()
+        });
+        (ay, self.evaluate(v, ax, sign * ay, &at(ay)).limiting_axle())
     }
 
     /// Most positive road acceleration the tyres allow at `v` and `ay`
     /// (ignoring engine power), and the axle that limits it. Returns the
     /// coasting acceleration when even that is beyond the tyres.
     pub fn max_accel_tyres(&self, v: f64, ay: f64, cond: &Conditions) -> (f64, Axle) {
-        let meff = self.effective_mass_kg(v);
-        let coast = -self.resistance_n(v, cond) / meff;
-        let st = self.evaluate(v, coast, ay, cond);
-        if !st.feasible() {
-            return (coast, st.limiting_axle());
-        }
-        let mut lo = coast;
-        let mut hi = coast + 4.0 * G_MPS2 * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2));
-        let mut axle = self.evaluate(v, hi, ay, cond).limiting_axle();
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            let st = self.evaluate(v, mid, ay, cond);
-            if st.feasible() {
-                lo = mid;
-            } else {
-                hi = mid;
-                axle = st.limiting_axle();
-            }
-            if hi - lo < 2e-4 {
-                break;
-            }
-        }
-        (lo, axle)
+        let coast = -self.resistance_n(v, cond) / self.effective_mass_kg(v);
+        let hi = coast + 4.0 * G_MPS2 * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2));
+        let ax = find_edge(coast, hi, 2e-4, |ax| {
+            self.evaluate(v, ax, ay, cond).margin_n()
+        });
+        (ax, self.evaluate(v, ax, ay, cond).limiting_axle())
     }
 
     /// Most negative road acceleration (hardest braking) the tyres allow at
     /// `v` and `ay`, and the axle that saturates first.
     pub fn max_decel_tyres(&self, v: f64, ay: f64, cond: &Conditions) -> (f64, Axle) {
-        let meff = self.effective_mass_kg(v);
-        let coast = -self.resistance_n(v, cond) / meff;
-        let st = self.evaluate(v, coast, ay, cond);
-        if !st.feasible() {
-            return (coast, st.limiting_axle());
-        }
-        let mut hi = coast;
-        let mut lo = coast - 4.0 * G_MPS2 * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2));
-        let mut axle = self.evaluate(v, lo, ay, cond).limiting_axle();
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            let st = self.evaluate(v, mid, ay, cond);
-            if st.feasible() {
-                hi = mid;
-            } else {
-                lo = mid;
-                axle = st.limiting_axle();
-            }
-            if hi - lo < 2e-4 {
-                break;
-            }
-        }
-        (hi, axle)
+        let coast = -self.resistance_n(v, cond) / self.effective_mass_kg(v);
+        let lo = coast - 4.0 * G_MPS2 * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2));
+        let ax = find_edge(coast, lo, 2e-4, |ax| {
+            self.evaluate(v, ax, ay, cond).margin_n()
+        });
+        (ax, self.evaluate(v, ax, ay, cond).limiting_axle())
     }
 
     /// Road acceleration at full throttle from the engine alone:

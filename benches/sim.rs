@@ -1,0 +1,80 @@
+//! Lap-solver benchmarks: one lap of a ~5 km circuit at a 5 m step with
+//! the full model (`cargo bench --bench sim`).
+
+use apex::car::CarSpec;
+use apex::sim::{SimOptions, Simulator, SolveMode, simulate};
+use apex::track::Track;
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+/// A 5 km circuit with smooth (linearly blended) curvature: eleven corners
+/// from a 15 m hairpin to a 300 m sweeper joined by straights, closed by
+/// construction (total turn 360 degrees).
+pub fn five_km_circuit() -> Track {
+    let ds = 1.0;
+    // (straight before, radius, turn in degrees, + = left)
+    let corners: [(f64, f64, f64); 11] = [
+        (700.0, 15.0, 170.0),
+        (350.0, 60.0, -80.0),
+        (250.0, 120.0, 90.0),
+        (500.0, 300.0, 40.0),
+        (200.0, 25.0, -60.0),
+        (40.0, 25.0, 60.0),
+        (400.0, 45.0, 110.0),
+        (300.0, 80.0, -70.0),
+        (250.0, 35.0, 120.0),
+        (300.0, 150.0, -40.0),
+        (200.0, 50.0, 0.0),
+    ];
+    let total_turn: f64 = corners.iter().map(|c| c.2).sum();
+    let mut k = Vec::new();
+    for (i, &(straight, r, turn)) in corners.iter().enumerate() {
+        let turn = if i == corners.len() - 1 {
+            360.0 - (total_turn - turn)
+        } else {
+            turn
+        };
+        k.extend(std::iter::repeat_n(0.0, (straight / ds) as usize));
+        let kappa = turn.signum() / r;
+        let arc = turn.abs().to_radians() * r;
+        // 20 m curvature ramps on each side (same total turn).
+        let ramp = 20.0f64.min(arc / 2.0);
+        let core = arc - ramp;
+        let nr = (ramp / ds) as usize;
+        for j in 0..nr {
+            k.push(kappa * (j as f64 + 0.5) / nr as f64);
+        }
+        k.extend(std::iter::repeat_n(kappa, (core / ds) as usize));
+        for j in 0..nr {
+            k.push(kappa * (1.0 - (j as f64 + 0.5) / nr as f64));
+        }
+    }
+    Track::from_curvature("bench 5 km", true, ds, &k)
+}
+
+fn bench(c: &mut Criterion) {
+    let car = CarSpec::default_car().build().unwrap();
+    let track = five_km_circuit();
+    eprintln!("bench circuit: {:.0} m", track.length_m);
+    let opts = SimOptions::default();
+    let mut g = c.benchmark_group("lap_5km_step5m");
+    g.bench_function("simulate (envelope build + lap)", |b| {
+        b.iter(|| simulate(black_box(&car), black_box(&track), &opts).unwrap())
+    });
+    let sim = Simulator::new(&car, SolveMode::Envelope);
+    g.bench_function("lap on a built envelope", |b| {
+        b.iter(|| sim.run(black_box(&track), 5.0).unwrap())
+    });
+    g.bench_function("envelope build", |b| {
+        b.iter(|| Simulator::new(black_box(&car), SolveMode::Envelope))
+    });
+    g.sample_size(10);
+    let exact = Simulator::new(&car, SolveMode::Exact);
+    g.bench_function("lap in exact mode", |b| {
+        b.iter(|| exact.run(black_box(&track), 5.0).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
