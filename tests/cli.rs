@@ -5,12 +5,19 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn apex(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_apex")).args(args).output().expect("run apex")
+    Command::new(env!("CARGO_BIN_EXE_apex"))
+        .args(args)
+        .output()
+        .expect("run apex")
 }
 
 fn json(args: &[&str]) -> Value {
     let out = apex(args);
-    assert!(out.status.success(), "apex {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "apex {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("valid JSON")
 }
 
@@ -28,15 +35,34 @@ fn cars_dir() -> PathBuf {
 #[test]
 fn sim_json_has_the_contract_fields() {
     let v = json(&["sim", "--json"]);
-    for key in ["lap_time_s", "distance_m", "top_speed_kph", "min_speed_kph", "sectors_s", "max_lateral_g", "max_braking_g", "balance_deg", "corners", "solve_time_ms"] {
+    for key in [
+        "lap_time_s",
+        "distance_m",
+        "top_speed_kph",
+        "min_speed_kph",
+        "sectors_s",
+        "max_lateral_g",
+        "max_braking_g",
+        "balance_deg",
+        "corners",
+        "solve_time_ms",
+    ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     for k in ["entry", "mid", "exit"] {
         assert!(v["balance_deg"][k].is_number());
     }
     let lap = v["lap_time_s"].as_f64().unwrap();
-    let sectors: f64 = v["sectors_s"].as_array().unwrap().iter().map(|s| s.as_f64().unwrap()).sum();
-    assert!((sectors - lap).abs() < 0.01, "sectors add up to the lap: {sectors} vs {lap}");
+    let sectors: f64 = v["sectors_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_f64().unwrap())
+        .sum();
+    assert!(
+        (sectors - lap).abs() < 0.01,
+        "sectors add up to the lap: {sectors} vs {lap}"
+    );
     let corners = v["corners"].as_array().unwrap();
     assert!(!corners.is_empty());
     for c in corners {
@@ -44,7 +70,17 @@ fn sim_json_has_the_contract_fields() {
             assert!(c.get(key).is_some(), "corner missing {key}");
         }
         let limit = c["limit"].as_str().unwrap();
-        assert!(["front", "rear", "power", "braking-front", "braking-rear", "top-speed"].contains(&limit));
+        assert!(
+            [
+                "front",
+                "rear",
+                "power",
+                "braking-front",
+                "braking-rear",
+                "top-speed"
+            ]
+            .contains(&limit)
+        );
     }
     // Physical sanity: lap time = distance / mean speed, between min and top.
     let d = v["distance_m"].as_f64().unwrap();
@@ -56,7 +92,12 @@ fn sim_json_has_the_contract_fields() {
 #[test]
 fn every_shipped_car_laps_the_default_track() {
     let mut times = Vec::new();
-    for car in ["gt3.toml", "roadster.toml", "formula-student.toml", "single-seater.toml"] {
+    for car in [
+        "gt3.toml",
+        "roadster.toml",
+        "formula-student.toml",
+        "single-seater.toml",
+    ] {
         let path = cars_dir().join(car);
         let v = json(&["sim", "--json", "--car", path.to_str().unwrap()]);
         let t = v["lap_time_s"].as_f64().unwrap();
@@ -66,8 +107,16 @@ fn every_shipped_car_laps_the_default_track() {
     // The road car is the slowest and grips least; the single-seater is the fastest.
     let road = times.iter().find(|t| t.0 == "roadster.toml").unwrap();
     let f2 = times.iter().find(|t| t.0 == "single-seater.toml").unwrap();
-    assert!(times.iter().all(|t| t.1 <= road.1 && t.1 >= f2.1), "{times:?}");
-    assert!(road.2 < 1.2 && f2.2 > 2.0, "lateral g: road {} single-seater {}", road.2, f2.2);
+    assert!(
+        times.iter().all(|t| t.1 <= road.1 && t.1 >= f2.1),
+        "{times:?}"
+    );
+    assert!(
+        road.2 < 1.2 && f2.2 > 2.0,
+        "lateral g: road {} single-seater {}",
+        road.2,
+        f2.2
+    );
 }
 
 #[test]
@@ -79,7 +128,26 @@ fn channels_csv_is_written_once_and_not_overwritten() {
     assert!(out.status.success());
     let text = std::fs::read_to_string(&path).unwrap();
     let header = text.lines().next().unwrap();
-    for col in ["s_m", "t_s", "v_mps", "ax_mps2", "ay_mps2", "throttle", "brake", "gear", "rpm", "alpha_f_deg", "alpha_r_deg", "steer_road_deg", "steer_wheel_deg", "load_fl_n", "load_rr_n", "limit", "util_front", "util_rear"] {
+    for col in [
+        "s_m",
+        "t_s",
+        "v_mps",
+        "ax_mps2",
+        "ay_mps2",
+        "throttle",
+        "brake",
+        "gear",
+        "rpm",
+        "alpha_f_deg",
+        "alpha_r_deg",
+        "steer_road_deg",
+        "steer_wheel_deg",
+        "load_fl_n",
+        "load_rr_n",
+        "limit",
+        "util_front",
+        "util_rear",
+    ] {
         assert!(header.split(',').any(|c| c == col), "missing column {col}");
     }
     let rows = text.lines().count() - 1;
@@ -100,13 +168,29 @@ fn channels_csv_is_written_once_and_not_overwritten() {
 fn score_ranks_setups_by_lap_time() {
     let dir = tmp("score");
     let grippy = dir.join("low-drag.toml");
-    std::fs::write(&grippy, "[setup]\ncamber_front_deg = -3.0\n[aero]\ndrag_area_m2 = 0.6\n").unwrap();
+    std::fs::write(
+        &grippy,
+        "[setup]\ncamber_front_deg = -3.0\n[aero]\ndrag_area_m2 = 0.6\n",
+    )
+    .unwrap();
     let draggy = dir.join("high-drag.toml");
     std::fs::write(&draggy, "[aero]\ndrag_area_m2 = 1.1\n").unwrap();
-    let v = json(&["score", "--json", "--setup", draggy.to_str().unwrap(), "--setup", grippy.to_str().unwrap()]);
+    let v = json(&[
+        "score",
+        "--json",
+        "--setup",
+        draggy.to_str().unwrap(),
+        "--setup",
+        grippy.to_str().unwrap(),
+    ]);
     let rows = v.as_array().unwrap();
     assert_eq!(rows.len(), 2);
-    assert!(rows[0]["setup"].as_str().unwrap().ends_with("low-drag.toml"));
+    assert!(
+        rows[0]["setup"]
+            .as_str()
+            .unwrap()
+            .ends_with("low-drag.toml")
+    );
     assert_eq!(rows[0]["delta_s"].as_f64().unwrap(), 0.0);
     let d = rows[1]["delta_s"].as_f64().unwrap();
     let t0 = rows[0]["lap_time_s"].as_f64().unwrap();
@@ -119,7 +203,14 @@ fn score_ranks_setups_by_lap_time() {
 
 #[test]
 fn steady_matches_the_linear_formulas() {
-    let v = json(&["steady", "--json", "--speed-kph", "120", "--radius-m", "100"]);
+    let v = json(&[
+        "steady",
+        "--json",
+        "--speed-kph",
+        "120",
+        "--radius-m",
+        "100",
+    ]);
     let car = apex::car::CarSpec::default_car().build().unwrap();
     let g = apex::G_MPS2;
     let m = car.mass.total_kg;
@@ -127,14 +218,21 @@ fn steady_matches_the_linear_formulas() {
     let b = l * car.mass.front_weight_fraction;
     let a = l - b;
     // C(Fz) = c0 Fz + c1 Fz^2 per tyre at static load (pressure at optimum here).
-    let c = |t: &apex::car::TyreParams, fz: f64| t.cornering_stiffness_per_rad[0] * fz + t.cornering_stiffness_per_rad[1] * fz * fz;
-    assert_eq!(car.setup.tyre_pressure_front_bar, car.tyre_front.optimum_pressure_bar);
+    let c = |t: &apex::car::TyreParams, fz: f64| {
+        t.cornering_stiffness_per_rad[0] * fz + t.cornering_stiffness_per_rad[1] * fz * fz
+    };
+    assert_eq!(
+        car.setup.tyre_pressure_front_bar,
+        car.tyre_front.optimum_pressure_bar
+    );
     let cf = 2.0 * c(&car.tyre_front, m * g * b / l / 2.0);
     let cr = 2.0 * c(&car.tyre_rear, m * g * a / l / 2.0);
     let k = m / l * (b / cf - a / cr);
     let got = v["understeer_gradient_rad_per_mps2"].as_f64().unwrap();
     assert!((got - k).abs() < 1e-9, "K {got} vs {k}");
-    assert!((v["understeer_gradient_deg_per_g"].as_f64().unwrap() - k.to_degrees() * g).abs() < 1e-4);
+    assert!(
+        (v["understeer_gradient_deg_per_g"].as_f64().unwrap() - k.to_degrees() * g).abs() < 1e-4
+    );
     if k > 0.0 {
         assert!((v["characteristic_speed_mps"].as_f64().unwrap() - (l / k).sqrt()).abs() < 1e-2);
         assert!(v["critical_speed_mps"].is_null());
@@ -149,7 +247,10 @@ fn steady_matches_the_linear_formulas() {
         assert_eq!(r, 100.0);
         let delta = (l / r + k * u * u / r).to_degrees();
         assert!((p["road_wheel_deg"].as_f64().unwrap() - delta).abs() < 1e-4);
-        assert!((p["steering_wheel_deg"].as_f64().unwrap() - delta * car.geometry.steering_ratio).abs() < 1e-3);
+        assert!(
+            (p["steering_wheel_deg"].as_f64().unwrap() - delta * car.geometry.steering_ratio).abs()
+                < 1e-3
+        );
     }
     // Neutral steer point: x_np = L C_r/(C_f + C_r); static margin (x_np - a)/L.
     let xnp = l * cr / (cf + cr);
@@ -161,10 +262,25 @@ fn steady_matches_the_linear_formulas() {
 
 #[test]
 fn understeering_car_has_a_characteristic_speed_and_oversteering_a_critical_one() {
-    let us = json(&["steady", "--json", "--set", "mass.front_weight_fraction=0.60"]);
+    let us = json(&[
+        "steady",
+        "--json",
+        "--set",
+        "mass.front_weight_fraction=0.60",
+    ]);
     assert!(us["understeer_gradient_rad_per_mps2"].as_f64().unwrap() > 0.0);
-    assert!(us["characteristic_speed_mps"].as_f64().unwrap() > 0.0 && us["critical_speed_mps"].is_null());
-    let os = json(&["steady", "--json", "--set", "mass.front_weight_fraction=0.35", "--speed-kph", "400"]);
+    assert!(
+        us["characteristic_speed_mps"].as_f64().unwrap() > 0.0
+            && us["critical_speed_mps"].is_null()
+    );
+    let os = json(&[
+        "steady",
+        "--json",
+        "--set",
+        "mass.front_weight_fraction=0.35",
+        "--speed-kph",
+        "400",
+    ]);
     assert!(os["understeer_gradient_rad_per_mps2"].as_f64().unwrap() < 0.0);
     let vcrit = os["critical_speed_mps"].as_f64().unwrap();
     assert!(vcrit > 0.0 && os["characteristic_speed_mps"].is_null());
@@ -192,28 +308,82 @@ fn bad_input_is_exit_2_with_file_key_and_range() {
         std::fs::write(&p, text).unwrap();
         p.to_str().unwrap().to_string()
     };
-    let frac = write("frac.toml", gt3.replace("front_weight_fraction = 0.46", "front_weight_fraction = 1.3"));
-    bad(&["sim", "--car", &frac], &["frac.toml", "mass.front_weight_fraction", "(0.0, 1.0)"]);
-    let neg = write("neg.toml", gt3.replace("total_kg = 1330.0", "total_kg = -5.0"));
-    bad(&["sim", "--car", &neg], &["neg.toml", "mass.total_kg", "-5"]);
-    let nan = write("nan.toml", gt3.replace("cg_height_m = 0.42", "cg_height_m = nan"));
+    let frac = write(
+        "frac.toml",
+        gt3.replace(
+            "front_weight_fraction = 0.46",
+            "front_weight_fraction = 1.3",
+        ),
+    );
+    bad(
+        &["sim", "--car", &frac],
+        &["frac.toml", "mass.front_weight_fraction", "(0.0, 1.0)"],
+    );
+    let neg = write(
+        "neg.toml",
+        gt3.replace("total_kg = 1330.0", "total_kg = -5.0"),
+    );
+    bad(
+        &["sim", "--car", &neg],
+        &["neg.toml", "mass.total_kg", "-5"],
+    );
+    let nan = write(
+        "nan.toml",
+        gt3.replace("cg_height_m = 0.42", "cg_height_m = nan"),
+    );
     bad(&["sim", "--car", &nan], &["nan.toml", "mass.cg_height_m"]);
     let missing = write("missing.toml", gt3.replace("wheelbase_m = 2.63\n", ""));
-    bad(&["sim", "--car", &missing], &["missing.toml", "geometry.wheelbase_m", "missing"]);
-    let unknown = write("unknown.toml", gt3.replace("[aero]", "[aero]\nwing_angle_deg = 4.0"));
-    bad(&["sim", "--car", &unknown], &["unknown.toml", "aero.wing_angle_deg", "unknown"]);
-    let wrong = write("wrong.toml", gt3.replace("final_drive = 3.5", "final_drive = \"short\""));
-    bad(&["sim", "--car", &wrong], &["wrong.toml", "powertrain.final_drive", "number"]);
-    let empty = write("empty.toml", gt3.replace("torque_curve_rpm_nm = [[3000.0, 420.0], [6000.0, 520.0], [8500.0, 470.0]]", "torque_curve_rpm_nm = []"));
-    bad(&["sim", "--car", &empty], &["empty.toml", "powertrain.torque_curve_rpm_nm"]);
+    bad(
+        &["sim", "--car", &missing],
+        &["missing.toml", "geometry.wheelbase_m", "missing"],
+    );
+    let unknown = write(
+        "unknown.toml",
+        gt3.replace("[aero]", "[aero]\nwing_angle_deg = 4.0"),
+    );
+    bad(
+        &["sim", "--car", &unknown],
+        &["unknown.toml", "aero.wing_angle_deg", "unknown"],
+    );
+    let wrong = write(
+        "wrong.toml",
+        gt3.replace("final_drive = 3.5", "final_drive = \"short\""),
+    );
+    bad(
+        &["sim", "--car", &wrong],
+        &["wrong.toml", "powertrain.final_drive", "number"],
+    );
+    let empty = write(
+        "empty.toml",
+        gt3.replace(
+            "torque_curve_rpm_nm = [[3000.0, 420.0], [6000.0, 520.0], [8500.0, 470.0]]",
+            "torque_curve_rpm_nm = []",
+        ),
+    );
+    bad(
+        &["sim", "--car", &empty],
+        &["empty.toml", "powertrain.torque_curve_rpm_nm"],
+    );
     let syntax = write("syntax.toml", "name = \n".to_string());
     bad(&["sim", "--car", &syntax], &["syntax.toml", "line 1"]);
-    let setup = write("setup.toml", "[setup]\narb_front_nm_per_deg = -100.0\n".to_string());
-    bad(&["sim", "--setup", &setup], &["setup.arb_front_nm_per_deg", "[0.0, 20000.0]"]);
-    bad(&["sim", "--set", "setup.brake_bias_front=0.99"], &["setup.brake_bias_front", "[0.3, 0.85]"]);
+    let setup = write(
+        "setup.toml",
+        "[setup]\narb_front_nm_per_deg = -100.0\n".to_string(),
+    );
+    bad(
+        &["sim", "--setup", &setup],
+        &["setup.arb_front_nm_per_deg", "[0.0, 20000.0]"],
+    );
+    bad(
+        &["sim", "--set", "setup.brake_bias_front=0.99"],
+        &["setup.brake_bias_front", "[0.3, 0.85]"],
+    );
     bad(&["sim", "--set", "nonsense"], &["section.key=value"]);
     bad(&["sim", "--step-m", "0"], &["--step-m"]);
-    bad(&["sim", "--car", "/nonexistent/car.toml"], &["/nonexistent/car.toml"]);
+    bad(
+        &["sim", "--car", "/nonexistent/car.toml"],
+        &["/nonexistent/car.toml"],
+    );
     bad(&["steady", "--radius-m=-3"], &["--radius-m"]);
 }
 
@@ -237,7 +407,10 @@ fn no_panic_on_hostile_overrides() {
         let out = apex(&["sim", "--json", "--set", set]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!err.contains("panicked"), "--set {set}: {err}");
-        assert!(out.status.code() == Some(0) || out.status.code() == Some(2), "--set {set}: {err}");
+        assert!(
+            out.status.code() == Some(0) || out.status.code() == Some(2),
+            "--set {set}: {err}"
+        );
         if out.status.success() {
             let v: Value = serde_json::from_slice(&out.stdout).unwrap();
             let t = v["lap_time_s"].as_f64().unwrap();

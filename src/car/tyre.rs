@@ -59,6 +59,9 @@ pub struct Tyre {
     pub camber_sens_y: f64,
     pub camber_opt_deg: f64,
     pub camber_sens_x: f64,
+    /// `B x` at the lateral peak: depends on `C` and `E` only, so it is
+    /// solved once (see [`magic_formula_peak_slip`]).
+    pub peak_bx: f64,
 }
 
 impl TyreParams {
@@ -92,6 +95,7 @@ impl TyreParams {
             camber_sens_y: self.camber_sensitivity_per_deg2,
             camber_opt_deg: self.optimum_camber_deg,
             camber_sens_x: self.camber_sensitivity_x_per_deg2,
+            peak_bx: magic_formula_peak_slip(1.0, self.shape_factor, self.curvature_factor),
         }
     }
 }
@@ -219,8 +223,8 @@ impl Tyre {
     /// Slip angle of peak lateral force [rad] at load `fz`.
     #[inline]
     pub fn peak_slip_angle(&self, fz: f64, camber_deg: f64) -> f64 {
-        let (b, c, _, e) = self.lateral_coefficients(fz.max(1.0), camber_deg);
-        magic_formula_peak_slip(b, c, e)
+        let (b, _, _, _) = self.lateral_coefficients(fz.max(1.0), camber_deg);
+        self.peak_bx / b
     }
 
     /// Longitudinal force [N] at slip ratio `kappa`, for channels and tests.

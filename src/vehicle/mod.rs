@@ -263,7 +263,7 @@ impl LateralCurve {
             c,
             d: d * scale,
             e,
-            peak_rad: crate::car::tyre::magic_formula_peak_slip(b, c, e),
+            peak_rad: t.peak_bx / b,
         })
     }
 
@@ -311,15 +311,11 @@ impl AxleCurves {
     /// lies between the two tyres' own peak slip angles (each curve rises up
     /// to its peak), found by golden-section search.
     pub fn capacity(&self) -> (f64, f64) {
-        let live: Vec<&LateralCurve> = self.0.iter().flatten().collect();
-        match live.len() {
-            0 => (0.0, 0.0),
-            1 => (live[0].d, live[0].peak_rad),
-            _ => {
-                let (mut lo, mut hi) = (
-                    live[0].peak_rad.min(live[1].peak_rad),
-                    live[0].peak_rad.max(live[1].peak_rad),
-                );
+        match self.0 {
+            [None, None] => (0.0, 0.0),
+            [Some(c), None] | [None, Some(c)] => (c.d, c.peak_rad),
+            [Some(c0), Some(c1)] => {
+                let (mut lo, mut hi) = (c0.peak_rad.min(c1.peak_rad), c0.peak_rad.max(c1.peak_rad));
                 if hi - lo < 1e-7 {
                     return (self.sum(lo), lo);
                 }
