@@ -543,9 +543,11 @@ fn tyre_params(r: &Reader, axle: &str) -> Result<TyreParams, InputError> {
     let k = |name: &str| [format!("tyre.{axle}.{name}"), format!("tyre.{name}")];
     let get = |name: &str, default: Option<f64>, range: Range| -> Result<f64, InputError> {
         let keys = k(name);
+        r.mark_used(&keys[1]);
         r.f64_first(&[keys[0].as_str(), keys[1].as_str()], default, range)
     };
     let pair = |name: &str, default: Option<[f64; 2]>| -> Result<[f64; 2], InputError> {
+        r.mark_used(&k(name)[1]);
         for key in k(name) {
             if let Some(v) = r.list(&key, Range::FINITE, 2)? {
                 if v.len() != 2 {

@@ -161,6 +161,12 @@ impl<'a> Reader<'a> {
         v
     }
 
+    /// Count a key as known even when another key took its place (a
+    /// `tyre.X` overridden by both `tyre.front.X` and `tyre.rear.X`).
+    pub fn mark_used(&self, key: &str) {
+        self.used.borrow_mut().insert(key.to_string());
+    }
+
     pub fn has(&self, key: &str) -> bool {
         lookup(self.root, key).is_some()
     }
