@@ -24,6 +24,7 @@ const IDEAL: &[&str] = &[
     "tyre.load_sensitivity_per_n=0.0",
     "tyre.rear.load_sensitivity_per_n=0.0",
     "tyre.cornering_stiffness_per_rad=[30.0, 0.0]",
+    "tyre.rear.cornering_stiffness_per_rad=[30.0, 0.0]",
     "tyre.camber_sensitivity_per_deg2=0.0",
     "tyre.camber_sensitivity_x_per_deg2=0.0",
     "tyre.rolling_resistance=0.0",
