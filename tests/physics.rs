@@ -468,3 +468,119 @@ fn locked_differential_adds_understeer_in_slow_corners() {
     };
     assert!(bal("locked") > bal("lsd") && bal("lsd") > bal("open"));
 }
+
+#[test]
+fn open_differential_is_limited_by_the_inside_tyre() {
+    let ay = 12.0;
+    let v = 25.0;
+    let cond = Conditions::flat(ay / (v * v));
+    let traction = |diff: &str| {
+        let car = car_with(&[&format!("powertrain.differential=\"{diff}\"")]);
+        VehicleModel::new(&car).max_accel_tyres(v, ay, &cond).0
+    };
+    let (open, lsd, locked) = (traction("open"), traction("lsd"), traction("locked"));
+    assert!(
+        open < lsd && lsd < locked,
+        "traction open {open} < lsd {lsd} < locked {locked}"
+    );
+    // The open axle gives each tyre the same force: the inner tyre's limit
+    // sets it, so the axle's drive force is at most twice the inner tyre's peak.
+    let car = car_with(&["powertrain.differential=\"open\""]);
+    let model = VehicleModel::new(&car);
+    let st = model.evaluate(v, open, ay, &cond);
+    assert!((st.rear.fx[0] - st.rear.fx[1]).abs() < 1e-6);
+    assert!(st.rear.fx[0] <= st.rear.fx_max[0] * (1.0 + 1e-6));
+}
+
+#[test]
+fn grade_and_banking_change_the_limits() {
+    let car = car_with(&[]);
+    let track_with = |grade: f64, bank: f64| {
+        let mut t = Track::circle(60.0, 2.0);
+        for s in &mut t.stations {
+            s.grade = grade;
+            s.banking_rad = bank;
+        }
+        t
+    };
+    let v = |t: &Track, mode| {
+        simulate(&car, t, &SimOptions { step_m: 2.0, mode })
+            .unwrap()
+            .samples[3]
+            .v_mps
+    };
+    for mode in [SolveMode::Exact, SolveMode::Envelope] {
+        let flat = v(&track_with(0.0, 0.0), mode);
+        let banked = v(&track_with(0.0, 10f64.to_radians()), mode);
+        let adverse = v(&track_with(0.0, -10f64.to_radians()), mode);
+        assert!(
+            banked > flat * 1.03 && adverse < flat * 0.97,
+            "{mode:?}: banked {banked}, flat {flat}, adverse {adverse}"
+        );
+    }
+    // Uphill the car accelerates less: a climb costs time on a straight.
+    let mut up = Track::straight(1000.0, 5.0);
+    for s in &mut up.stations {
+        s.grade = 0.08;
+    }
+    let flat = simulate(&car, &Track::straight(1000.0, 5.0), &SimOptions::default()).unwrap();
+    let climb = simulate(&car, &up, &SimOptions::default()).unwrap();
+    assert!(climb.lap_time_s > flat.lap_time_s * 1.02);
+}
+
+#[test]
+fn camber_and_pressure_have_an_optimum() {
+    let track = apex::track::default_track();
+    let t = |sets: &[&str]| {
+        simulate(&car_with(sets), &track, &SimOptions::default())
+            .unwrap()
+            .lap_time_s
+    };
+    let camber: Vec<f64> = [0.0, -1.5, -3.0, -4.5, -7.0]
+        .iter()
+        .map(|c| t(&[&format!("setup.camber_front_deg={c}")]))
+        .collect();
+    let best = camber.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(
+        camber[0] > best && camber[4] > best,
+        "interior optimum: {camber:?}"
+    );
+    let base = t(&[]);
+    assert!(
+        t(&[
+            "setup.tyre_pressure_front_bar=2.6",
+            "setup.tyre_pressure_rear_bar=2.6"
+        ]) > base + 0.2
+    );
+    assert!(
+        t(&[
+            "setup.tyre_pressure_front_bar=1.2",
+            "setup.tyre_pressure_rear_bar=1.2"
+        ]) > base + 0.2
+    );
+}
+
+#[test]
+fn open_course_starts_from_rest() {
+    let car = car_with(&[]);
+    let lap = simulate(
+        &car,
+        &Track::straight(75.0, 0.5),
+        &SimOptions {
+            step_m: 0.5,
+            mode: SolveMode::Exact,
+        },
+    )
+    .unwrap();
+    assert_eq!(lap.samples[0].v_mps, 0.0);
+    // Faster than nothing, slower than a grip-only launch at mu_x g with all
+    // the weight on the driven wheels: t >= sqrt(2 d / (mu_x g)).
+    let bound = (2.0 * 75.0 / (car.tyre_rear.mu_x * G_MPS2)).sqrt();
+    assert!(
+        lap.lap_time_s > bound && lap.lap_time_s < 6.0,
+        "75 m in {} s (bound {bound})",
+        lap.lap_time_s
+    );
+    // Speeds increase monotonically on a straight from rest.
+    assert!(lap.samples.windows(2).all(|w| w[1].v_mps >= w[0].v_mps));
+}
