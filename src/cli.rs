@@ -96,10 +96,10 @@ pub fn load_track(path: Option<&Path>, car: &Car) -> Result<Track, Error> {
             .into()
         });
     }
-    if !p.exists() {
-        if let Some(t) = track::embedded(&text_path) {
-            return Ok(t);
-        }
+    if !p.exists()
+        && let Some(t) = track::embedded(&text_path)
+    {
+        return Ok(t);
     }
     track::load(
         p,

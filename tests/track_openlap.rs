@@ -18,7 +18,7 @@ fn data(name: &str) -> Option<PathBuf> {
     None
 }
 
-fn load(p: &PathBuf, src: CurvatureSource) -> Track {
+fn load(p: &std::path::Path, src: CurvatureSource) -> Track {
     track::load(
         p,
         &LoadOptions {

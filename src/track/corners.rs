@@ -57,11 +57,12 @@ pub fn find_corner_runs(s_m: &[f64], kappa: &[f64]) -> Vec<CornerRun> {
     }
     let mut merged: Vec<(usize, usize, i32)> = Vec::new();
     for r in runs {
-        if let Some(last) = merged.last_mut() {
-            if last.2 == r.2 && s_m[r.0] - s_m[last.1] < 20.0 {
-                last.1 = r.1;
-                continue;
-            }
+        if let Some(last) = merged.last_mut()
+            && last.2 == r.2
+            && s_m[r.0] - s_m[last.1] < 20.0
+        {
+            last.1 = r.1;
+            continue;
         }
         merged.push(r);
     }

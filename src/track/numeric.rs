@@ -4,6 +4,10 @@
 //! discrete cubic smoothing spline) and interpolating cubic splines,
 //! periodic or natural.
 
+// Index loops mirror the textbook algorithms (band offsets, several arrays
+// per index); iterator rewrites would obscure them.
+#![allow(clippy::needless_range_loop)]
+
 /// A symmetric positive definite matrix stored as its lower band
 /// (`bw` sub-diagonals), in an index ordering chosen by the caller.
 #[derive(Debug, Clone)]

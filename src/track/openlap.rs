@@ -187,17 +187,17 @@ pub fn import(file: &str, text: &str, source: CurvatureSource) -> Result<Track, 
                 ),
             ));
         }
-        if let Some(last) = samples.last() {
-            if v[0] < last.s {
-                return Err(InputError::new(
-                    file,
-                    format!("row {row}"),
-                    format!(
-                        "column `Distance`: {} is less than on the row before; distance must not decrease",
-                        f[0]
-                    ),
-                ));
-            }
+        if let Some(last) = samples.last()
+            && v[0] < last.s
+        {
+            return Err(InputError::new(
+                file,
+                format!("row {row}"),
+                format!(
+                    "column `Distance`: {} is less than on the row before; distance must not decrease",
+                    f[0]
+                ),
+            ));
         }
         samples.push(Sample {
             s: v[0],

@@ -80,10 +80,10 @@ pub fn parse(file: &str, text: &str, ncols: usize) -> Result<Points, InputError>
             v[c] = x;
         }
         // Drop exact repeats of the previous point (zero-length segments).
-        if let Some(last) = xy.last() {
-            if *last == [v[0], v[1]] {
-                continue;
-            }
+        if let Some(last) = xy.last()
+            && *last == [v[0], v[1]]
+        {
+            continue;
         }
         xy.push([v[0], v[1]]);
         if ncols >= 4 {
