@@ -425,14 +425,21 @@ fn rearward_brake_bias_makes_the_rear_saturate_first() {
     let counts = |bias: f64| {
         let car = car_with(&[&format!("setup.brake_bias_front={bias}")]);
         let lap = simulate(&car, &track, &SimOptions::default()).unwrap();
+        // Straight-line braking only: when trail-braking into a clothoid
+        // the rear also carries lateral force and may saturate first.
+        let straight = |s: &&apex::sim::Sample| {
+            s.curvature_per_m.abs() < apex::sim::lap::CORNER_CURVATURE_PER_M
+        };
         let f = lap
             .samples
             .iter()
+            .filter(straight)
             .filter(|s| s.limit == Limit::BrakingFront)
             .count();
         let r = lap
             .samples
             .iter()
+            .filter(straight)
             .filter(|s| s.limit == Limit::BrakingRear)
             .count();
         (f, r, lap.lap_time_s)
