@@ -201,3 +201,45 @@ fn point_noise_does_not_make_curvature_spikes() {
     }
     assert!((t.length_m - 2.0 * PI * 50.0).abs() < 0.5, "{}", t.length_m);
 }
+
+#[test]
+fn an_open_centreline_gives_an_open_racing_line_inside_its_width() {
+    // A U: 200 m straight, a 50 m-radius half circle, 200 m back; the ends
+    // are 100 m apart, far more than the 4 m point spacing, so it is open.
+    let mut rows = vec!["# x_m,y_m,w_tr_right_m,w_tr_left_m".to_string()];
+    let total = 400.0 + PI * 50.0;
+    let n = (total / 4.0) as usize;
+    for i in 0..=n {
+        let u = i as f64 / n as f64 * total;
+        let (x, y) = if u < 200.0 {
+            (u, 0.0)
+        } else if u < 200.0 + PI * 50.0 {
+            let a = (u - 200.0) / 50.0;
+            (200.0 + 50.0 * a.sin(), 50.0 - 50.0 * a.cos())
+        } else {
+            (200.0 - (u - 200.0 - PI * 50.0), 100.0)
+        };
+        rows.push(format!("{x:.4},{y:.4},5.0,5.0"));
+    }
+    let imp =
+        track::tum::import_centreline("u.csv", &rows.join("\n"), &LoadOptions::default()).unwrap();
+    let (cl, rl) = (&imp.centreline, &imp.raceline);
+    assert!(!cl.closed && !rl.closed);
+    assert!(rl.length_m < cl.length_m);
+    let e = |t: &track::Track| track::geometry::curvature_energy(&t.stations, t.length_m, false);
+    assert!(e(rl) < e(cl));
+    // Widths to the edges stay at least half the car (1 m) everywhere.
+    for s in &rl.stations {
+        assert!(
+            s.width_left_m >= 1.0 - 0.05 && s.width_right_m >= 1.0 - 0.05,
+            "{s:?}"
+        );
+    }
+    // The line takes the inside (left) of the left-hand half circle.
+    let apex = rl.stations.iter().min_by(|a, b| {
+        let d = |s: &track::Station| (s.x_m - 200.0).hypot(s.y_m - 50.0);
+        d(a).total_cmp(&d(b))
+    });
+    let apex = apex.unwrap();
+    assert!(apex.width_left_m < 2.0, "apex {apex:?}");
+}
