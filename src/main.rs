@@ -2,6 +2,7 @@
 
 use apex::cli::{self, CarArgs};
 use clap::{Args, Parser, Subcommand};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -78,6 +79,31 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Open the terminal trainer (g-g diagram, slip angles, map, traces, setup editing)
+    Tui {
+        #[command(flatten)]
+        car: CarOpts,
+        /// Track file; default: the embedded circuit
+        #[arg(long, value_name = "FILE")]
+        track: Option<PathBuf>,
+        /// Render frames to a test backend and print the last one instead of opening the terminal
+        #[arg(long)]
+        headless: bool,
+        /// Frames to render in --headless mode (one 33 ms frame of playback each)
+        #[arg(long, value_name = "N", default_value_t = 1, requires = "headless")]
+        frames: u32,
+        /// Screen size in --headless mode
+        #[arg(
+            long,
+            value_name = "WxH",
+            default_value = "120x40",
+            requires = "headless"
+        )]
+        size: String,
+        /// Print render and re-simulation time histograms (p50/p99/max) on exit
+        #[arg(long)]
+        stats: bool,
+    },
     /// Linear steady-state (single-track) analysis at the static loads
     Steady {
         #[command(flatten)]
@@ -99,7 +125,34 @@ enum Command {
 fn run(cli: Cli) -> Result<(), apex::Error> {
     match cli.command {
         None => {
-            println!("{}", cli::sim(&cli::SimCommand::default())?);
+            if std::io::stdout().is_terminal() {
+                let out = apex::tui::run(&apex::tui::TuiOptions::default())?;
+                if !out.is_empty() {
+                    println!("{out}");
+                }
+            } else {
+                println!("{}", cli::sim(&cli::SimCommand::default())?);
+            }
+            Ok(())
+        }
+        Some(Command::Tui {
+            car,
+            track,
+            headless,
+            frames,
+            size,
+            stats,
+        }) => {
+            let out = apex::tui::run(&apex::tui::TuiOptions {
+                car: car.to_args(),
+                track,
+                headless_frames: headless.then_some(frames),
+                size: apex::tui::parse_size(&size)?,
+                stats,
+            })?;
+            if !out.is_empty() {
+                println!("{out}");
+            }
             Ok(())
         }
         Some(Command::Sim {

@@ -1,1 +1,181 @@
-//! The terminal trainer (ratatui + crossterm).
+//! The terminal trainer (ratatui + crossterm): a live g-g diagram, slip
+//! angles, track map, traces and timing of a simulated lap played back on a
+//! real clock, with setup editing that re-simulates on every change and the
+//! setup troubleshooter in an overlay.
+//!
+//! Shape: [`app::App`] holds the state and computes what the panels show,
+//! [`app::App::update`] handles one [`app::Event`], and [`render::draw`]
+//! draws a frame from the App (each panel in its own module). [`run`] is
+//! the event loop on a real terminal; [`headless`] renders to ratatui's
+//! `TestBackend`.
+
+pub mod app;
+pub mod playback;
+pub mod render;
+pub mod stats;
+pub mod theme;
+pub mod troubleshooter;
+
+pub use app::{App, Event};
+
+use crate::Error;
+use crate::cli::CarArgs;
+use crate::sim::SimOptions;
+use crossterm::event::{self as ct, Event as CtEvent};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use ratatui::buffer::Buffer;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Frame period of the live trainer and of headless playback (30 fps).
+pub const FRAME: Duration = Duration::from_millis(33);
+
+/// `apex tui` options.
+#[derive(Debug, Clone, Default)]
+pub struct TuiOptions {
+    pub car: CarArgs,
+    pub track: Option<PathBuf>,
+    /// Render this many frames to a test backend and return the last one as
+    /// text instead of opening the terminal.
+    pub headless_frames: Option<u32>,
+    /// Size of the headless screen.
+    pub size: (u16, u16),
+    /// Append the render / re-simulation histograms to the output.
+    pub stats: bool,
+}
+
+/// Parse `WIDTHxHEIGHT` (e.g. `120x40`).
+pub fn parse_size(text: &str) -> Result<(u16, u16), crate::InputError> {
+    let bad = || {
+        crate::InputError::new(
+            "--size",
+            format!("`{text}`"),
+            "expected WIDTHxHEIGHT, e.g. 120x40, each 1..=1000",
+        )
+    };
+    let (w, h) = text.trim().split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u16 = w.trim().parse().map_err(|_| bad())?;
+    let h: u16 = h.trim().parse().map_err(|_| bad())?;
+    if !(1..=1000).contains(&w) || !(1..=1000).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// Load the car and track of `opts` into an App.
+pub fn load_app(opts: &TuiOptions) -> Result<App, Error> {
+    let (spec, car) = crate::cli::load_car(&opts.car)?;
+    let track = crate::cli::load_track(opts.track.as_deref(), &car)?;
+    App::new(spec, track, SimOptions::default())
+}
+
+/// The text of a buffer, one line per row, trailing spaces trimmed.
+pub fn buffer_text(buf: &Buffer) -> String {
+    let w = buf.area.width as usize;
+    let mut out = String::new();
+    for row in buf.content.chunks(w.max(1)) {
+        let mut line = String::new();
+        let mut skip = 0usize;
+        for c in row {
+            if skip > 0 {
+                skip -= 1;
+                continue;
+            }
+            line.push_str(c.symbol());
+            skip = unicode_width(c.symbol()).saturating_sub(1);
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+fn unicode_width(s: &str) -> usize {
+    ratatui::text::Span::raw(s).width()
+}
+
+/// Draw one frame of `app` into a `TestBackend` of `w` x `h` and return
+/// the terminal (for tests).
+pub fn render_to_buffer(app: &App, w: u16, h: u16) -> Buffer {
+    let mut term = Terminal::new(TestBackend::new(w, h)).expect("test backend");
+    term.draw(|f| render::draw(f, app))
+        .expect("draw to test backend");
+    term.backend().buffer().clone()
+}
+
+/// Headless mode: play `frames` frames (one [`FRAME`] of lap time each),
+/// rendering each to a test backend, and return the last frame as text.
+pub fn headless(app: &mut App, frames: u32, size: (u16, u16)) -> Result<String, Error> {
+    let mut term = Terminal::new(TestBackend::new(size.0, size.1))
+        .map_err(|e| Error::Sim(format!("test backend: {e}")))?;
+    for _ in 0..frames.max(1) {
+        app.update(Event::Tick(FRAME));
+        let t0 = Instant::now();
+        term.draw(|f| render::draw(f, app))
+            .map_err(|e| Error::Sim(format!("draw: {e}")))?;
+        app.stats.record_render(t0.elapsed());
+    }
+    Ok(buffer_text(term.backend().buffer()))
+}
+
+/// `apex tui` (and `apex` on a terminal): the text to print when it ends
+/// (the headless frame and/or the `--stats` report).
+pub fn run(opts: &TuiOptions) -> Result<String, Error> {
+    let mut app = load_app(opts)?;
+    let mut out = String::new();
+    if let Some(n) = opts.headless_frames {
+        let size = if opts.size == (0, 0) {
+            (120, 40)
+        } else {
+            opts.size
+        };
+        out = headless(&mut app, n, size)?;
+    } else {
+        // ratatui::init enters the alternate screen and raw mode and installs
+        // a panic hook that restores the terminal before the panic message.
+        let mut term = ratatui::try_init().map_err(|e| Error::io("terminal", e))?;
+        let r = event_loop(&mut term, &mut app);
+        ratatui::restore();
+        r?;
+    }
+    if opts.stats {
+        if !out.is_empty() && !out.ends_with('\n') {
+            out.push('\n');
+        }
+        out.push_str(&app.stats.report());
+    }
+    Ok(out.trim_end_matches('\n').to_string())
+}
+
+fn event_loop(term: &mut ratatui::DefaultTerminal, app: &mut App) -> Result<(), Error> {
+    let io = |e: std::io::Error| Error::io("terminal", e);
+    let mut last = Instant::now();
+    loop {
+        let t0 = Instant::now();
+        term.draw(|f| render::draw(f, app)).map_err(io)?;
+        app.stats.record_render(t0.elapsed());
+        let deadline = last + FRAME;
+        // Handle every pending input until the next frame is due.
+        loop {
+            let wait = deadline.saturating_duration_since(Instant::now());
+            if !ct::poll(wait).map_err(io)? {
+                break;
+            }
+            match ct::read().map_err(io)? {
+                CtEvent::Key(k) => app.update(Event::Key(k)),
+                CtEvent::Resize(w, h) => app.update(Event::Resize(w, h)),
+                _ => {}
+            }
+            if app.quit {
+                return Ok(());
+            }
+        }
+        let now = Instant::now();
+        app.update(Event::Tick(now - last));
+        last = now;
+        if app.quit {
+            return Ok(());
+        }
+    }
+}

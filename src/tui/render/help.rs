@@ -1,0 +1,60 @@
+//! Help overlay (`?`) listing every key, and the key table the footer uses.
+
+use super::centered;
+use crate::tui::app::App;
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Clear, Paragraph};
+
+/// Every key of the dashboard: `(keys, what it does)`.
+pub const KEYS: &[(&str, &str)] = &[
+    ("space", "pause / play"),
+    ("+ / -", "playback speed 0.25x .. 8x"),
+    ("← / →", "scrub 1 s back / forward"),
+    (", / .", "step one station back / forward"),
+    ("p / n", "previous / next corner"),
+    ("Home", "back to the start line"),
+    ("l", "loop on / off"),
+    ("m", "map colour: speed / active limit"),
+    ("z", "traces: whole lap / zoom around the car"),
+    ("↑ / ↓  k / j", "select a setup parameter"),
+    ("[ / ]", "decrease / increase it one step (re-simulates)"),
+    ("r", "reset the setup to the file's values"),
+    ("b", "make the current lap the reference"),
+    ("s", "save the setup to a new TOML file"),
+    (
+        "t",
+        "troubleshooter (Tab focus, ↑/↓, Enter diagnose / apply, Esc close)",
+    ),
+    ("d", "debug timings (render and re-simulation p50/p99/max)"),
+    ("?", "this help"),
+    ("q  Esc  Ctrl-C", "quit"),
+];
+
+pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
+    let th = &app.theme;
+    let w = KEYS
+        .iter()
+        .map(|(k, d)| k.chars().count() + d.chars().count() + 4)
+        .max()
+        .unwrap_or(40) as u16
+        + 2;
+    let rect = centered(area, w, KEYS.len() as u16 + 4);
+    let mut lines: Vec<Line> = KEYS
+        .iter()
+        .map(|(k, d)| {
+            Line::from(vec![
+                Span::styled(format!(" {k:<15}"), th.bold()),
+                Span::raw(format!(" {d}")),
+            ])
+        })
+        .collect();
+    lines.push(Line::from(""));
+    lines.push(Line::styled(" Esc or ? closes this help", th.dim()));
+    f.render_widget(Clear, rect);
+    f.render_widget(
+        Paragraph::new(lines).block(Block::bordered().title(" keys ")),
+        rect,
+    );
+}

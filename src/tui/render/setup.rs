@@ -1,0 +1,72 @@
+//! Setup panel: the `[setup]` parameters with values and units, the
+//! selected one highlighted; below, the lap time, its change against the
+//! reference and the change in entry/mid/exit balance.
+
+use super::{fmt_delta, fmt_time};
+use crate::tui::app::{App, SetupRow};
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, List, ListItem, ListState, Paragraph};
+
+/// One list row: `*` marks a value changed from the file, `~` a parameter
+/// the simulator does not model.
+pub fn row_text(r: &SetupRow, width: usize) -> String {
+    let mark = if r.changed { '*' } else { ' ' };
+    let model = if r.modelled { ' ' } else { '~' };
+    let head = format!("{mark}{model}{:<11}", r.label);
+    let tail = format!("{} {}", r.value, r.unit);
+    let pad = width
+        .saturating_sub(head.chars().count() + tail.chars().count())
+        .max(1);
+    format!("{head}{}{tail}", " ".repeat(pad))
+}
+
+/// The summary lines under the list.
+pub fn summary(app: &App) -> Vec<Line<'static>> {
+    let th = app.theme;
+    let d = app.lap.lap_time_s - app.reference.lap_time_s;
+    let (b, rb) = app.balance();
+    vec![
+        Line::from(vec![
+            Span::raw(format!("lap {} Δref ", fmt_time(app.lap.lap_time_s))),
+            Span::styled(format!("{} s", fmt_delta(d)), th.bold()),
+        ]),
+        Line::styled("Δ balance deg (+ understeer)", th.dim()),
+        Line::from(format!(
+            "E {:+.2} M {:+.2} X {:+.2}",
+            b.entry - rb.entry,
+            b.mid - rb.mid,
+            b.exit - rb.exit
+        )),
+    ]
+}
+
+pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
+    let th = app.theme;
+    let block = Block::bordered().title(" setup ([ ] change, ~ not simulated) ");
+    let inner = block.inner(area);
+    f.render_widget(block, area);
+    let [list_area, sum_area] =
+        Layout::vertical([Constraint::Min(1), Constraint::Length(3)]).areas(inner);
+    let w = list_area.width as usize;
+    let items: Vec<ListItem> = app
+        .setup_rows
+        .iter()
+        .map(|r| {
+            let style = if r.modelled {
+                ratatui::style::Style::default()
+            } else {
+                th.dim()
+            };
+            ListItem::new(Line::styled(row_text(r, w), style))
+        })
+        .collect();
+    let mut state = ListState::default().with_selected(Some(app.setup_sel));
+    f.render_stateful_widget(
+        List::new(items).highlight_style(th.highlight()),
+        list_area,
+        &mut state,
+    );
+    f.render_widget(Paragraph::new(summary(app)), sum_area);
+}

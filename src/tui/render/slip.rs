@@ -1,0 +1,104 @@
+//! Slip angles: front and rear as bars with the peak-grip slip angle
+//! marked, the balance with an understeer/oversteer label, road-wheel and
+//! steering-wheel angle.
+
+use crate::tui::app::App;
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::style::Color;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Paragraph};
+
+/// Balance below this magnitude is called neutral [deg].
+pub const NEUTRAL_DEG: f64 = 0.2;
+
+/// `understeer` / `oversteer` / `neutral` for a balance `|alpha_f| - |alpha_r|`.
+pub fn balance_label(balance_deg: f64) -> &'static str {
+    if balance_deg > NEUTRAL_DEG {
+        "understeer"
+    } else if balance_deg < -NEUTRAL_DEG {
+        "oversteer"
+    } else {
+        "neutral"
+    }
+}
+
+/// A bar of `width` cells for `|value|` on a scale of `0..scale`: `█` up to
+/// the value, `·` after, and `|` at the peak mark.
+pub fn bar(value: f64, peak: f64, scale: f64, width: usize) -> String {
+    if width == 0 {
+        return String::new();
+    }
+    let cells = |x: f64| {
+        ((x.abs() / scale) * width as f64)
+            .round()
+            .clamp(0.0, width as f64) as usize
+    };
+    let filled = cells(value);
+    let mark = cells(peak).min(width - 1);
+    (0..width)
+        .map(|i| {
+            if i == mark {
+                '|'
+            } else if i < filled {
+                '█'
+            } else {
+                '·'
+            }
+        })
+        .collect()
+}
+
+/// Scale of the bars [deg]: 1.5x the larger peak, or the largest slip.
+pub fn bar_scale(alpha_f: f64, alpha_r: f64, peaks: (f64, f64)) -> f64 {
+    (peaks.0.max(peaks.1) * 1.5)
+        .max(alpha_f.abs())
+        .max(alpha_r.abs())
+        .max(1.0)
+}
+
+pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
+    let th = app.theme;
+    let block = Block::bordered().title(" slip angles ");
+    let inner = block.inner(area);
+    let Some(s) = app.lap.samples.get(app.idx) else {
+        f.render_widget(block, area);
+        return;
+    };
+    let peaks = app.view.peak_slip_deg;
+    let scale = bar_scale(s.alpha_f_deg, s.alpha_r_deg, peaks);
+    let w = (inner.width as usize).saturating_sub(12);
+    let b = s.balance_deg();
+    let label = balance_label(b);
+    let lc = match label {
+        "understeer" => Color::Blue,
+        "oversteer" => Color::Red,
+        _ => Color::Green,
+    };
+    let lines = vec![
+        Line::from(vec![
+            Span::raw(format!("F {:>6.2}° ", s.alpha_f_deg)),
+            Span::styled(bar(s.alpha_f_deg, peaks.0, scale, w), th.style(Color::Cyan)),
+        ]),
+        Line::from(vec![
+            Span::raw(format!("R {:>6.2}° ", s.alpha_r_deg)),
+            Span::styled(
+                bar(s.alpha_r_deg, peaks.1, scale, w),
+                th.style(Color::Magenta),
+            ),
+        ]),
+        Line::from(vec![
+            Span::raw(format!("balance {b:+.2}° ")),
+            Span::styled(label, th.style(lc).patch(th.bold())),
+            Span::styled(
+                format!("  peak F {:.1}° R {:.1}°", peaks.0, peaks.1),
+                th.dim(),
+            ),
+        ]),
+        Line::from(format!(
+            "road wheel {:+.2}°  steering {:+.0}°",
+            s.steer_road_deg, s.steer_wheel_deg
+        )),
+    ];
+    f.render_widget(Paragraph::new(lines).block(block), area);
+}
