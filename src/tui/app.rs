@@ -728,6 +728,31 @@ impl App {
         Ok(())
     }
 
+    /// Show `lap` against `reference` (a recorded lap, or hand-built laps in
+    /// tests) without re-simulating; playback restarts at the line.
+    pub fn load_laps(&mut self, lap: Lap, reference: Lap) {
+        self.traces = Traces::from_lap(&lap);
+        self.ref_traces = Traces::from_lap(&reference);
+        self.map = MapData::from_lap(&lap);
+        self.lap = lap;
+        self.reference = reference;
+        self.idx = 0;
+        self.playback.t_s = 0.0;
+        self.view = View::default();
+        self.refresh_view();
+    }
+
+    /// Put the car at station `idx` (pauses playback).
+    pub fn seek_index(&mut self, idx: usize) {
+        if self.lap.samples.is_empty() {
+            return;
+        }
+        self.idx = idx.min(self.lap.samples.len() - 1);
+        self.playback.t_s = self.lap.samples[self.idx].t_s;
+        self.playback.paused = true;
+        self.refresh_view();
+    }
+
     fn refresh_setup_rows(&mut self) {
         self.setup_rows = SETUP_PARAMS
             .iter()

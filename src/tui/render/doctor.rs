@@ -4,6 +4,7 @@
 
 use super::fmt_delta;
 use crate::doctor::{Phase, Remedy};
+use crate::sim::PhaseBalance;
 use crate::tui::app::App;
 use crate::tui::troubleshooter::{DoctorState, Focus};
 use ratatui::Frame;
@@ -32,26 +33,60 @@ fn num(v: f64) -> String {
     }
 }
 
-/// One remedy as a line of text.
-pub fn remedy_line(rank: usize, r: &Remedy) -> String {
-    let key = r.parameter.as_str();
-    match (r.modelled, r.old_value, r.new_value) {
-        (true, old, Some(new)) => {
-            let old = old.map_or("-".to_string(), num);
-            let mut s = format!("{rank:>2}. {key} {old} → {} {}", num(new), r.unit);
+/// The balance change of one phase (braking and straight map to entry,
+/// where the quasi-steady lap shows them).
+pub fn phase_delta(b: &PhaseBalance, p: Phase) -> f64 {
+    match p {
+        Phase::Straight | Phase::Braking | Phase::Entry => b.entry,
+        Phase::Mid => b.mid,
+        Phase::Exit => b.exit,
+    }
+}
+
+/// One remedy as a list line: parameter, new value, lap-time change and
+/// the balance change in the complaint's phase.
+pub fn remedy_line(rank: usize, r: &Remedy, phase: Phase) -> String {
+    let key = r.parameter.strip_prefix("setup.").unwrap_or(&r.parameter);
+    match (r.modelled, r.new_value) {
+        (true, Some(new)) => {
+            let mut s = format!("{rank:>2}. {key} → {}", num(new));
             if let Some(d) = r.lap_time_delta_s {
-                s.push_str(&format!("  lap {} s", fmt_delta(d)));
+                s.push_str(&format!("  {} s", fmt_delta(d)));
             }
             if let Some(b) = r.balance_delta_deg {
                 s.push_str(&format!(
-                    "  bal E {:+.2} M {:+.2} X {:+.2}",
-                    b.entry, b.mid, b.exit
+                    "  {} {:+.2}°",
+                    phase_name(phase),
+                    phase_delta(&b, phase)
                 ));
             }
             s
         }
-        _ => format!("{rank:>2}. ~ {key}: {}", r.advice),
+        _ => format!("{rank:>2}. ~ {key} (advice)"),
     }
+}
+
+/// The detail lines of the selected remedy.
+pub fn remedy_detail(r: &Remedy) -> Vec<String> {
+    let mut out = Vec::new();
+    if let (true, Some(new)) = (r.modelled, r.new_value) {
+        let old = r.old_value.map_or("-".to_string(), num);
+        let step = r.step.map_or(String::new(), |s| format!(" (step {})", num(s)));
+        out.push(format!("{} {old} → {} {}{step}", r.parameter, num(new), r.unit));
+        if let Some(d) = r.lap_time_delta_s {
+            out.push(format!("lap time {} s", fmt_delta(d)));
+        }
+        if let Some(b) = r.balance_delta_deg {
+            out.push(format!(
+                "balance entry {:+.2} mid {:+.2} exit {:+.2} deg",
+                b.entry, b.mid, b.exit
+            ));
+        }
+    } else {
+        out.push(format!("{} (not simulated)", r.parameter));
+    }
+    out.push(r.advice.clone());
+    out
 }
 
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
@@ -149,7 +184,7 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
                 return;
             }
             let [list, detail] =
-                Layout::vertical([Constraint::Min(3), Constraint::Length(4)]).areas(rin);
+                Layout::vertical([Constraint::Min(3), Constraint::Length(7)]).areas(rin);
             let items: Vec<ListItem> = diag
                 .remedies
                 .iter()
@@ -160,7 +195,7 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
                     } else {
                         th.dim()
                     };
-                    ListItem::new(Line::styled(remedy_line(i + 1, r), style))
+                    ListItem::new(Line::styled(remedy_line(i + 1, r, diag.phase), style))
                 })
                 .collect();
             let mut st = ListState::default().with_selected(Some(d.remedy_sel));
@@ -170,7 +205,8 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
                 &mut st,
             );
             if let Some(r) = d.selected_remedy() {
-                let mut lines = vec![Line::from(r.advice.clone())];
+                let mut lines: Vec<Line> =
+                    remedy_detail(r).into_iter().map(Line::from).collect();
                 if d.applied.as_deref() == Some(r.parameter.as_str()) {
                     lines.push(Line::styled(
                         "applied: the setup panel shows it, the reference lap is kept",

@@ -36,10 +36,10 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
     let th = &app.theme;
     let w = KEYS
         .iter()
-        .map(|(k, d)| k.chars().count() + d.chars().count() + 4)
+        .map(|(k, d)| k.chars().count().max(15) + d.chars().count() + 2)
         .max()
         .unwrap_or(40) as u16
-        + 2;
+        + 3;
     let rect = centered(area, w, KEYS.len() as u16 + 4);
     let mut lines: Vec<Line> = KEYS
         .iter()

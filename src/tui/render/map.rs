@@ -89,8 +89,8 @@ pub fn fit_bounds(cols: u16, rows: u16, b: [f64; 4]) -> ([f64; 2], [f64; 2]) {
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
     let th = app.theme;
     let title = match app.map_mode {
-        MapMode::Speed => " track map: speed (m) ",
-        MapMode::Limit => " track map: limit (m) ",
+        MapMode::Speed => " track map: speed (m: limit) ",
+        MapMode::Limit => " track map: limit (m: speed) ",
     };
     let block = Block::bordered()
         .title(title)

@@ -67,7 +67,7 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
     };
     let peaks = app.view.peak_slip_deg;
     let scale = bar_scale(s.alpha_f_deg, s.alpha_r_deg, peaks);
-    let w = (inner.width as usize).saturating_sub(12);
+    let w = (inner.width as usize).saturating_sub(10);
     let b = s.balance_deg();
     let label = balance_label(b);
     let lc = match label {

@@ -1,0 +1,152 @@
+//! Shared helpers of the TUI tests: hand-built laps (so exact text does not
+//! depend on the solver) and plain-text snapshots.
+#![allow(dead_code)]
+
+use apex::car::CarSpec;
+use apex::sim::{Lap, LapSource, Limit, Sample, SimOptions};
+use apex::track::Track;
+use apex::tui::App;
+use apex::tui::theme::Theme;
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use ratatui::layout::Rect;
+use std::path::PathBuf;
+
+/// A sample at distance `s_m` with everything else neutral.
+pub fn sample(s_m: f64) -> Sample {
+    Sample {
+        s_m,
+        t_s: 0.0,
+        x_m: 0.0,
+        y_m: 0.0,
+        curvature_per_m: 0.0,
+        v_mps: 30.0,
+        ax_mps2: 0.0,
+        ay_mps2: 0.0,
+        throttle: 0.0,
+        brake: 0.0,
+        gear: 3,
+        rpm: 6000.0,
+        alpha_f_deg: 0.0,
+        alpha_r_deg: 0.0,
+        steer_road_deg: 0.0,
+        steer_wheel_deg: 0.0,
+        load_n: [3000.0; 4],
+        limit: Limit::None,
+        util_front: 0.0,
+        util_rear: 0.0,
+    }
+}
+
+/// A closed square-ish lap: a 400 m square with rounded corners (radius
+/// 20 m), stations every 5 m at speed `v(s)`; times integrate `ds / v`.
+/// Lateral acceleration is `v^2 kappa`, slip angles scale with it.
+pub fn square_lap(name: &str, v: impl Fn(f64) -> f64) -> Lap {
+    let side = 100.0 - 2.0 * 20.0;
+    let arc = std::f64::consts::FRAC_PI_2 * 20.0;
+    let seg = side + arc;
+    let length = 4.0 * seg;
+    let n = (length / 5.0).round() as usize;
+    let ds = length / n as f64;
+    let kappa: Vec<f64> = (0..n)
+        .map(|i| {
+            let s = (i as f64 * ds) % seg;
+            if s >= side { 1.0 / 20.0 } else { 0.0 }
+        })
+        .collect();
+    let tr = Track::from_curvature(name, true, ds, &kappa);
+    let mut t = 0.0;
+    let mut samples = Vec::new();
+    for (i, st) in tr.stations.iter().enumerate() {
+        let mut s = sample(st.s_m);
+        s.x_m = st.x_m;
+        s.y_m = st.y_m;
+        s.curvature_per_m = st.curvature_per_m;
+        s.v_mps = v(st.s_m);
+        s.t_s = t;
+        s.ay_mps2 = s.v_mps * s.v_mps * st.curvature_per_m;
+        s.alpha_f_deg = s.ay_mps2 * 0.4;
+        s.alpha_r_deg = s.ay_mps2 * 0.3;
+        s.throttle = if st.curvature_per_m == 0.0 { 1.0 } else { 0.3 };
+        s.limit = if st.curvature_per_m == 0.0 { Limit::Power } else { Limit::Front };
+        samples.push(s);
+        let v1 = v(((i + 1) as f64 * ds) % length);
+        t += ds / (0.5 * (s.v_mps + v1));
+    }
+    let mut lap = Lap {
+        source: LapSource::Simulated,
+        car_name: "Test Car".into(),
+        track_name: name.into(),
+        closed: true,
+        distance_m: length,
+        lap_time_s: t,
+        samples,
+        corners: vec![],
+        sector_bounds_m: vec![length / 2.0],
+        sectors_s: vec![],
+        solve_time_ms: 0.0,
+    };
+    lap.detect_corners();
+    lap.compute_sectors();
+    lap
+}
+
+/// An App on the default car and a small circle (fast to simulate), with
+/// monochrome output.
+pub fn app() -> App {
+    let mut app = App::new(
+        CarSpec::default_car(),
+        Track::circle(60.0, 5.0),
+        SimOptions::default(),
+    )
+    .expect("default car simulates");
+    app.theme = Theme::plain();
+    app
+}
+
+/// An App showing hand-built laps: the current at 30 m/s, the reference
+/// at 28 m/s.
+pub fn app_with_laps() -> App {
+    let mut a = app();
+    a.load_laps(square_lap("Square", |_| 30.0), square_lap("Square", |_| 28.0));
+    a
+}
+
+/// Render one panel function into a `w` x `h` test screen.
+pub fn render_panel(
+    app: &App,
+    w: u16,
+    h: u16,
+    panel: impl Fn(&mut ratatui::Frame<'_>, &App, Rect),
+) -> String {
+    let mut term = Terminal::new(TestBackend::new(w, h)).unwrap();
+    term.draw(|f| {
+        let area = f.area();
+        panel(f, app, area)
+    })
+    .unwrap();
+    apex::tui::buffer_text(term.backend().buffer())
+}
+
+/// Compare `text` with `tests/snapshots/NAME.txt`. With
+/// `UPDATE_SNAPSHOTS=1` the file is (re)written instead; a missing
+/// snapshot fails.
+pub fn assert_snapshot(name: &str, text: &str) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/snapshots")
+        .join(format!("{name}.txt"));
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
+        std::fs::write(&path, text).unwrap();
+        return;
+    }
+    let expected = std::fs::read_to_string(&path).unwrap_or_else(|_| {
+        panic!(
+            "missing snapshot {}; run with UPDATE_SNAPSHOTS=1 and review it\n{text}",
+            path.display()
+        )
+    });
+    assert_eq!(
+        text, expected,
+        "snapshot {name} differs (UPDATE_SNAPSHOTS=1 to accept):\n{text}"
+    );
+}
