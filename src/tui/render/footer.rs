@@ -10,7 +10,7 @@ use ratatui::widgets::Paragraph;
 pub fn hints(mode: &Mode, width: u16) -> &'static str {
     match mode {
         Mode::Normal if width >= 118 => {
-            " ? help  q quit  space pause  +/- speed  ←/→ scrub  ,/. step  n/p corner  ↑/↓ param  [/] change  r reset  s save  t doctor"
+            " ? help  q quit  space pause  +/- speed  ←/→ scrub  n/p corner  ↑/↓ param  [/] change  r reset  s save  t doctor"
         }
         Mode::Normal => {
             " ? help  q quit  space pause  ←/→ scrub  ↑/↓ param  [/] change  s save  t doctor"

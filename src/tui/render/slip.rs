@@ -90,15 +90,15 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
         Line::from(vec![
             Span::raw(format!("balance {b:+.2}° ")),
             Span::styled(label, th.style(lc).patch(th.bold())),
-            Span::styled(
-                format!("  peak F {:.1}° R {:.1}°", peaks.0, peaks.1),
-                th.dim(),
-            ),
         ]),
         Line::from(format!(
             "road wheel {:+.2}°  steering {:+.0}°",
             s.steer_road_deg, s.steer_wheel_deg
         )),
+        Line::styled(
+            format!("| = peak grip: F {:.1}° R {:.1}°", peaks.0, peaks.1),
+            th.dim(),
+        ),
     ];
     f.render_widget(Paragraph::new(lines).block(block), area);
 }
