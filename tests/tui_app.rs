@@ -51,7 +51,10 @@ fn setup_change_matches_apex_sim() {
         ("setup.brake_bias_front", 1.0, 3),
     ] {
         let mut a = default_app();
-        assert!((a.lap.lap_time_s - base).abs() < 6e-4, "same baseline as apex sim");
+        assert!(
+            (a.lap.lap_time_s - base).abs() < 6e-4,
+            "same baseline as apex sim"
+        );
         a.setup_sel = SETUP_PARAMS.iter().position(|p| p.key == key).unwrap();
         let before = a.param_value(key).unwrap();
         for _ in 0..steps {
@@ -60,7 +63,10 @@ fn setup_change_matches_apex_sim() {
         let p = apex::car::param_spec(key).unwrap();
         let after = a.param_value(key).unwrap();
         let expect = (before + dir * p.step * steps as f64).clamp(p.min, p.max);
-        assert!((after - expect).abs() < 1e-9, "{key}: {before} -> {after}, want {expect}");
+        assert!(
+            (after - expect).abs() < 1e-9,
+            "{key}: {before} -> {after}, want {expect}"
+        );
         let d_app = a.lap.lap_time_s - a.reference.lap_time_s;
         let d_cli = sim_json_time(&[format!("{key}={after}")]) - base;
         assert!(
@@ -70,7 +76,10 @@ fn setup_change_matches_apex_sim() {
         // The panel shows that change.
         let text = apex::tui::buffer_text(&apex::tui::render_to_buffer(&a, 120, 40));
         let shown = format!("Δref {} s", apex::tui::render::fmt_delta(d_app));
-        assert!(text.contains(&shown), "{key}: panel lacks `{shown}`\n{text}");
+        assert!(
+            text.contains(&shown),
+            "{key}: panel lacks `{shown}`\n{text}"
+        );
         // The reference stays the file's lap; the row is marked changed.
         assert!((a.reference.lap_time_s - base).abs() < 6e-4);
         assert!(a.setup_rows[a.setup_sel].changed);
@@ -105,7 +114,10 @@ fn playback_runs_on_the_clock_with_speed_pause_and_loop() {
     let mut a = app_with_laps();
     let lt = a.lap.lap_time_s;
     a.update(Event::Tick(Duration::from_millis(500)));
-    assert!((a.playback.t_s - 0.5).abs() < 1e-9, "1x: lap time follows wall time");
+    assert!(
+        (a.playback.t_s - 0.5).abs() < 1e-9,
+        "1x: lap time follows wall time"
+    );
     a.update(Event::char('+'));
     a.update(Event::Tick(Duration::from_millis(500)));
     assert!((a.playback.t_s - 1.5).abs() < 1e-9, "2x");
@@ -188,7 +200,10 @@ fn quit_keys_and_ctrl_c() {
     // Ctrl-C quits from any overlay too.
     let mut a = app_with_laps();
     a.update(Event::char('s'));
-    a.update(Event::Key(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL)));
+    a.update(Event::Key(KeyEvent::new(
+        KeyCode::Char('c'),
+        KeyModifiers::CONTROL,
+    )));
     assert!(a.quit);
 }
 
@@ -214,7 +229,9 @@ fn save_writes_a_new_file_and_asks_before_overwriting() {
     a.update(Event::char(']'));
     let arb = a.param_value("setup.arb_front_nm_per_deg").unwrap();
     a.update(Event::char('s'));
-    let Mode::Save { input, .. } = &a.mode else { panic!("save prompt") };
+    let Mode::Save { input, .. } = &a.mode else {
+        panic!("save prompt")
+    };
     assert!(input.ends_with(".toml"));
     for _ in 0..input.len() {
         a.update(Event::key(KeyCode::Backspace));
@@ -230,20 +247,32 @@ fn save_writes_a_new_file_and_asks_before_overwriting() {
     assert_eq!(spec.get_f64("setup.arb_front_nm_per_deg"), Some(arb));
     // The default name never proposes an existing file.
     a.update(Event::char('s'));
-    let Mode::Save { input, .. } = a.mode.clone() else { panic!() };
+    let Mode::Save { input, .. } = a.mode.clone() else {
+        panic!()
+    };
     assert!(!dir.join(&input).exists());
     a.update(Event::key(KeyCode::Esc));
     // Saving onto an existing file asks; `n` goes back to the name, `y` overwrites.
     std::fs::write(&path, "old").unwrap();
     a.update(Event::char('s'));
-    let Mode::Save { input, .. } = a.mode.clone() else { panic!() };
+    let Mode::Save { input, .. } = a.mode.clone() else {
+        panic!()
+    };
     for _ in 0..input.len() {
         a.update(Event::key(KeyCode::Backspace));
     }
     type_text(&mut a, "mine.toml");
     a.update(Event::key(KeyCode::Enter));
-    assert!(matches!(a.mode, Mode::Save { confirm: true, .. }), "{:?}", a.mode);
-    assert_eq!(std::fs::read_to_string(&path).unwrap(), "old", "not overwritten yet");
+    assert!(
+        matches!(a.mode, Mode::Save { confirm: true, .. }),
+        "{:?}",
+        a.mode
+    );
+    assert_eq!(
+        std::fs::read_to_string(&path).unwrap(),
+        "old",
+        "not overwritten yet"
+    );
     let screen = apex::tui::buffer_text(&apex::tui::render_to_buffer(&a, 120, 40));
     assert!(screen.contains("Overwrite it?"), "{screen}");
     a.update(Event::char('n'));
@@ -302,7 +331,10 @@ fn applying_a_remedy_changes_the_setup_and_keeps_the_reference() {
     assert_eq!(SETUP_PARAMS[a.setup_sel].key, key, "setup panel selects it");
     assert_eq!(a.reference, reference, "reference lap kept");
     let expect = apex::sim::simulate(&a.spec.build().unwrap(), &a.track, &a.sim_opts).unwrap();
-    assert_eq!(a.lap.lap_time_s, expect.lap_time_s, "re-simulated with the change");
+    assert_eq!(
+        a.lap.lap_time_s, expect.lap_time_s,
+        "re-simulated with the change"
+    );
     assert!(a.setup_rows[a.setup_sel].changed);
 }
 
@@ -344,8 +376,14 @@ fn headless_mode_prints_the_last_frame_and_stats() {
     assert_eq!(lines.len(), 32, "30 screen rows + 2 stats lines\n{out}");
     assert!(lines[..30].iter().all(|l| l.chars().count() <= 100));
     assert!(out.contains("g-g") && out.contains("track map"));
-    assert!(lines[30].starts_with("render") && lines[30].contains("n=5"), "{out}");
-    assert!(lines[31].starts_with("resim") && lines[31].contains("n=1"), "{out}");
+    assert!(
+        lines[30].starts_with("render") && lines[30].contains("n=5"),
+        "{out}"
+    );
+    assert!(
+        lines[31].starts_with("resim") && lines[31].contains("n=1"),
+        "{out}"
+    );
     // 5 frames of 33 ms at 1x.
     assert!(out.contains("time     0.165"), "{out}");
     assert!(apex::tui::parse_size("120x40").unwrap() == (120, 40));
@@ -386,14 +424,21 @@ fn envelope_radius_and_trail_helpers() {
     assert!(tr.windows(2).all(|w| w[0].2 > w[1].2));
     assert!(tr.first().unwrap().2 <= 3.0);
     let per = lap.samples[1].t_s - lap.samples[0].t_s;
-    assert!(tr.len() as f64 >= 3.0 / per - 1.0, "covers 3 s: {}", tr.len());
+    assert!(
+        tr.len() as f64 >= 3.0 / per - 1.0,
+        "covers 3 s: {}",
+        tr.len()
+    );
 }
 
 #[test]
 fn time_at_distance_interpolates() {
     let lap = square_lap("Square", |_| 20.0);
     for s in [0.0, 2.5, 100.0, 301.7] {
-        assert!((tapp::time_at_distance(&lap, s) - s / 20.0).abs() < 1e-9, "{s}");
+        assert!(
+            (tapp::time_at_distance(&lap, s) - s / 20.0).abs() < 1e-9,
+            "{s}"
+        );
     }
     let near_end = lap.distance_m - 1.0;
     assert!((tapp::time_at_distance(&lap, near_end) - near_end / 20.0).abs() < 1e-9);
@@ -412,7 +457,10 @@ fn track_loaded_through_the_cli_path() {
     let a = apex::tui::load_app(&opts).unwrap();
     assert_eq!(a.param_value("setup.arb_front_nm_per_deg"), Some(321.0));
     // Reset goes back to what was loaded (file plus overrides).
-    assert_eq!(a.spec_file.get_f64("setup.arb_front_nm_per_deg"), Some(321.0));
+    assert_eq!(
+        a.spec_file.get_f64("setup.arb_front_nm_per_deg"),
+        Some(321.0)
+    );
     let bad = apex::tui::load_app(&TuiOptions {
         car: CarArgs {
             set: vec!["setup.spring_front_n_per_mm=-5".into()],
@@ -420,6 +468,9 @@ fn track_loaded_through_the_cli_path() {
         },
         ..TuiOptions::default()
     });
-    let msg = bad.err().expect("out-of-range input is an error").to_string();
+    let msg = bad
+        .err()
+        .expect("out-of-range input is an error")
+        .to_string();
     assert!(msg.contains("setup.spring_front_n_per_mm"), "{msg}");
 }

@@ -18,7 +18,10 @@ fn no_subcommand_without_a_terminal_prints_the_summary() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("lap time"), "{text}");
-    assert!(!text.contains('\u{1b}'), "no terminal escape codes in a pipe");
+    assert!(
+        !text.contains('\u{1b}'),
+        "no terminal escape codes in a pipe"
+    );
 }
 
 #[test]
@@ -27,7 +30,11 @@ fn headless_frame_at_80x24() {
         .args(["tui", "--headless", "--frames", "3", "--size", "80x24"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(text.lines().count(), 24, "{text}");
     assert!(text.contains("g-g") && text.contains("setup"), "{text}");
@@ -41,13 +48,21 @@ fn bad_size_is_an_input_error() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(err.contains("--size") && err.contains("WIDTHxHEIGHT"), "{err}");
+    assert!(
+        err.contains("--size") && err.contains("WIDTHxHEIGHT"),
+        "{err}"
+    );
 }
 
 #[test]
 fn bad_car_key_is_an_input_error() {
     let out = apex()
-        .args(["tui", "--headless", "--set", "setup.spring_front_n_per_mm=-1"])
+        .args([
+            "tui",
+            "--headless",
+            "--set",
+            "setup.spring_front_n_per_mm=-1",
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));

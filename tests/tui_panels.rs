@@ -47,7 +47,12 @@ fn gg_diagram_at_a_known_point() {
     // Envelope of 1.5 g, the car at 1.0 g lateral and 0.5 g accelerating.
     a.view.envelope_g = circle_g(1.5, 72);
     a.view.point_g = (1.0, 0.5);
-    a.view.trail_g = vec![(0.0, -0.9, 2.5), (0.5, -0.4, 1.5), (0.9, 0.3, 0.5), (1.0, 0.5, 0.0)];
+    a.view.trail_g = vec![
+        (0.0, -0.9, 2.5),
+        (0.5, -0.4, 1.5),
+        (0.9, 0.3, 0.5),
+        (1.0, 0.5, 0.0),
+    ];
     a.view.utilisation = Some(1.118 / 1.5);
     let (w, h) = (40, 22);
     let text = render_panel(&a, w, h, gg::render);
@@ -57,9 +62,17 @@ fn gg_diagram_at_a_known_point() {
     // The current point is drawn where (1.0, 0.5) g falls, and its mirror
     // image on the other side (no trail there) is empty.
     let (c, r) = cell_of(w, h, half, 1.0, 0.5);
-    assert_ne!(char_at(&text, c, r), ' ', "current point at col {c} row {r}\n{text}");
+    assert_ne!(
+        char_at(&text, c, r),
+        ' ',
+        "current point at col {c} row {r}\n{text}"
+    );
     let (mc, mr) = cell_of(w, h, half, -1.0, 0.5);
-    assert_eq!(char_at(&text, mc, mr), ' ', "mirror cell must be empty\n{text}");
+    assert_eq!(
+        char_at(&text, mc, mr),
+        ' ',
+        "mirror cell must be empty\n{text}"
+    );
     // The envelope passes through (+-1.5, 0) and (0, +-1.5) g.
     for (x, y) in [(1.5, 0.2), (-1.5, 0.2), (0.2, 1.5), (0.2, -1.5)] {
         let (c, r) = cell_of(w, h, half, x * 0.99, y);
@@ -81,7 +94,10 @@ fn gg_scales_are_equal() {
         let per_col = (xb[1] - xb[0]) / f64::from(cols);
         let per_half_row = (yb[1] - yb[0]) / (2.0 * f64::from(rows));
         assert!((per_col - per_half_row).abs() < 1e-12);
-        assert!(xb[1] >= 1.0 - 1e-12 && yb[1] >= 1.0 - 1e-12, "shows at least 1 g each way");
+        assert!(
+            xb[1] >= 1.0 - 1e-12 && yb[1] >= 1.0 - 1e-12,
+            "shows at least 1 g each way"
+        );
     }
 }
 
@@ -98,7 +114,9 @@ fn slip_app(alpha_f: f64, alpha_r: f64) -> apex::tui::App {
 }
 
 fn bar_of(line: &str) -> String {
-    line.chars().filter(|c| matches!(c, '█' | '·' | '|')).collect()
+    line.chars()
+        .filter(|c| matches!(c, '█' | '·' | '|'))
+        .collect()
 }
 
 #[test]
@@ -112,7 +130,10 @@ fn slip_panel_in_understeer() {
     let filled = |b: &str| b.chars().filter(|&c| c == '█').count();
     let mark = |b: &str| b.chars().position(|c| c == '|').unwrap();
     assert!(filled(&f) > filled(&r), "front slips more\n{text}");
-    assert!(mark(&f) < mark(&r), "front peak (5°) left of rear peak (7°)\n{text}");
+    assert!(
+        mark(&f) < mark(&r),
+        "front peak (5°) left of rear peak (7°)\n{text}"
+    );
     // Front beyond its peak (6 > 5): the bar runs past the mark.
     assert!(f[f.find('|').unwrap() + 1..].starts_with('█'), "{text}");
     assert_snapshot("slip_understeer", &text);
@@ -125,7 +146,10 @@ fn slip_panel_in_oversteer() {
     assert!(text.contains("balance -3.00° oversteer"), "{text}");
     let lines: Vec<&str> = text.lines().collect();
     let filled = |b: String| b.chars().filter(|&c| c == '█').count();
-    assert!(filled(bar_of(lines[2])) > filled(bar_of(lines[1])), "rear slips more\n{text}");
+    assert!(
+        filled(bar_of(lines[2])) > filled(bar_of(lines[1])),
+        "rear slips more\n{text}"
+    );
     assert_snapshot("slip_oversteer", &text);
     assert_eq!(slip::balance_label(0.1), "neutral");
 }
@@ -136,7 +160,10 @@ fn too_small_terminal_shows_the_minimum_size() {
     for (w, h) in [(60u16, 20u16), (79, 40), (120, 23)] {
         let text = apex::tui::buffer_text(&render_to_buffer(&a, w, h));
         let flat = text.split_whitespace().collect::<Vec<_>>().join(" ");
-        assert!(flat.contains(&format!("Terminal too small: {w}x{h}")), "{text}");
+        assert!(
+            flat.contains(&format!("Terminal too small: {w}x{h}")),
+            "{text}"
+        );
         assert!(flat.contains("at least 80x24"), "{text}");
         assert!(!text.contains("g-g"), "no dashboard below the minimum");
     }
@@ -149,7 +176,15 @@ fn dashboard_has_every_panel_at_120x40_and_80x24() {
     let a = app_with_laps();
     for (w, h) in [(120u16, 40u16), (80, 24)] {
         let text = apex::tui::buffer_text(&render_to_buffer(&a, w, h));
-        for title in ["g-g", "slip angles", "track map", "traces", "timing", "setup", "? help"] {
+        for title in [
+            "g-g",
+            "slip angles",
+            "track map",
+            "traces",
+            "timing",
+            "setup",
+            "? help",
+        ] {
             assert!(text.contains(title), "{w}x{h} lacks {title}\n{text}");
         }
         assert!(!text.contains("too small"));
@@ -163,7 +198,7 @@ fn timing_panel_shows_deltas_to_the_reference() {
     let mut a = app_with_laps();
     a.seek_index(40);
     let s = a.lap.samples[40].s_m;
-    let text = render_panel(&a, 40, timing::height(&a), timing::render);
+    let text = render_panel(&a, 40, timing::height(&a, 40), timing::render);
     let d = a.lap.lap_time_s - a.reference.lap_time_s;
     // The same lap at 30 and 28 m/s.
     let len = a.lap.distance_m;
@@ -171,8 +206,14 @@ fn timing_panel_shows_deltas_to_the_reference() {
     assert!(text.contains(&render::fmt_delta(d)), "{text}");
     let here = s / 30.0 - s / 28.0;
     assert!((a.view.delta_here_s - here).abs() < 1e-6);
-    assert!(text.contains(&format!("Δ {}", render::fmt_delta(here))), "{text}");
-    assert!(text.contains("S1") && text.contains("S2"), "two sectors\n{text}");
+    assert!(
+        text.contains(&format!("Δ {}", render::fmt_delta(here))),
+        "{text}"
+    );
+    assert!(
+        text.contains("S1") && text.contains("S2"),
+        "two sectors\n{text}"
+    );
     assert!(text.contains("FL  3000 FR  3000 N"), "{text}");
     assert_snapshot("timing", &text);
 }
@@ -276,11 +317,20 @@ fn troubleshooter_panel_shows_ranked_remedies() {
     let text = render_panel(&a, 118, 20, doctor::render);
     assert!(text.contains("!mid"), "detected complaint marked\n{text}");
     // Ranked list: the change, lap time and the complaint phase's balance.
-    assert!(text.contains(" 1. arb_front_nm_per_deg → 1200  -0.125 s  mid -0.40°"), "{text}");
-    assert!(text.contains(" 2. ~ damper_bump_front_n_s_per_m (advice)"), "{text}");
+    assert!(
+        text.contains(" 1. arb_front_nm_per_deg → 1200  -0.125 s  mid -0.40°"),
+        "{text}"
+    );
+    assert!(
+        text.contains(" 2. ~ damper_bump_front_n_s_per_m (advice)"),
+        "{text}"
+    );
     // Detail of the selected remedy: every phase.
     assert!(text.contains("1500 → 1200 N·m/deg (step -300)"), "{text}");
-    assert!(text.contains("balance entry -0.10 mid -0.40 exit +0.05 deg"), "{text}");
+    assert!(
+        text.contains("balance entry -0.10 mid -0.40 exit +0.05 deg"),
+        "{text}"
+    );
     assert_snapshot("troubleshooter", &text);
 }
 

@@ -134,7 +134,13 @@ pub fn run(opts: &TuiOptions) -> Result<String, Error> {
     } else {
         // ratatui::init enters the alternate screen and raw mode and installs
         // a panic hook that restores the terminal before the panic message.
-        let mut term = ratatui::try_init().map_err(|e| Error::io("terminal", e))?;
+        let mut term = match ratatui::try_init() {
+            Ok(t) => t,
+            Err(e) => {
+                ratatui::restore();
+                return Err(Error::io("terminal", e));
+            }
+        };
         let r = event_loop(&mut term, &mut app);
         ratatui::restore();
         r?;

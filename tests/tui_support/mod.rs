@@ -68,7 +68,11 @@ pub fn square_lap(name: &str, v: impl Fn(f64) -> f64) -> Lap {
         s.alpha_f_deg = s.ay_mps2 * 0.4;
         s.alpha_r_deg = s.ay_mps2 * 0.3;
         s.throttle = if st.curvature_per_m == 0.0 { 1.0 } else { 0.3 };
-        s.limit = if st.curvature_per_m == 0.0 { Limit::Power } else { Limit::Front };
+        s.limit = if st.curvature_per_m == 0.0 {
+            Limit::Power
+        } else {
+            Limit::Front
+        };
         samples.push(s);
         let v1 = v(((i + 1) as f64 * ds) % length);
         t += ds / (0.5 * (s.v_mps + v1));
@@ -108,7 +112,10 @@ pub fn app() -> App {
 /// at 28 m/s.
 pub fn app_with_laps() -> App {
     let mut a = app();
-    a.load_laps(square_lap("Square", |_| 30.0), square_lap("Square", |_| 28.0));
+    a.load_laps(
+        square_lap("Square", |_| 30.0),
+        square_lap("Square", |_| 28.0),
+    );
     a
 }
 

@@ -71,8 +71,15 @@ pub fn remedy_detail(r: &Remedy) -> Vec<String> {
     let mut out = Vec::new();
     if let (true, Some(new)) = (r.modelled, r.new_value) {
         let old = r.old_value.map_or("-".to_string(), num);
-        let step = r.step.map_or(String::new(), |s| format!(" (step {})", num(s)));
-        out.push(format!("{} {old} → {} {}{step}", r.parameter, num(new), r.unit));
+        let step = r
+            .step
+            .map_or(String::new(), |s| format!(" (step {})", num(s)));
+        out.push(format!(
+            "{} {old} → {} {}{step}",
+            r.parameter,
+            num(new),
+            r.unit
+        ));
         if let Some(d) = r.lap_time_delta_s {
             out.push(format!("lap time {} s", fmt_delta(d)));
         }
@@ -205,8 +212,7 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
                 &mut st,
             );
             if let Some(r) = d.selected_remedy() {
-                let mut lines: Vec<Line> =
-                    remedy_detail(r).into_iter().map(Line::from).collect();
+                let mut lines: Vec<Line> = remedy_detail(r).into_iter().map(Line::from).collect();
                 if d.applied.as_deref() == Some(r.parameter.as_str()) {
                     lines.push(Line::styled(
                         "applied: the setup panel shows it, the reference lap is kept",

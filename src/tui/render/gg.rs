@@ -33,18 +33,23 @@ pub fn trail_color(age_s: f64) -> Color {
     }
 }
 
-/// Title: speed and utilisation.
-pub fn title(app: &App) -> String {
+/// Title: speed and utilisation (the speed is left out when narrow).
+pub fn title(app: &App, width: u16) -> String {
     let v = app.lap.samples.get(app.idx).map_or(0.0, |s| s.v_mps * 3.6);
-    match app.view.utilisation {
-        Some(u) => format!(" g-g  {v:.0} km/h  util {:.0}% ", u * 100.0),
-        None => format!(" g-g  {v:.0} km/h  util --% "),
+    let util = app
+        .view
+        .utilisation
+        .map_or("--".to_string(), |u| format!("{:.0}", u * 100.0));
+    if width >= 30 {
+        format!(" g-g  {v:.0} km/h  util {util}% ")
+    } else {
+        format!(" g-g  util {util}% ")
     }
 }
 
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
     let th = app.theme;
-    let block = Block::bordered().title(title(app));
+    let block = Block::bordered().title(title(app, area.width));
     let inner = block.inner(area);
     let v = &app.view;
     let half = axis_half_g(&v.envelope_g, v.point_g);

@@ -73,7 +73,7 @@ pub fn draw(f: &mut Frame<'_>, app: &App) {
         Layout::vertical([Constraint::Percentage(45), Constraint::Percentage(55)]).split(cols[1]);
     map::render(f, app, mid[0]);
     traces::render(f, app, mid[1]);
-    let timing_h = timing::height(app);
+    let timing_h = timing::height(app, cols[2].width);
     let right = Layout::vertical([Constraint::Length(timing_h), Constraint::Min(6)]).split(cols[2]);
     timing::render(f, app, right[0]);
     setup::render(f, app, right[1]);

@@ -11,11 +11,15 @@ use ratatui::widgets::{Block, List, ListItem, ListState, Paragraph};
 
 /// One list row: `*` marks a value changed from the file, `~` a parameter
 /// the simulator does not model.
+/// When narrow, the unit is dropped before the value is cut.
 pub fn row_text(r: &SetupRow, width: usize) -> String {
     let mark = if r.changed { '*' } else { ' ' };
     let model = if r.modelled { ' ' } else { '~' };
-    let head = format!("{mark}{model}{:<11}", r.label);
-    let tail = format!("{} {}", r.value, r.unit);
+    let head = format!("{mark}{model}{}", r.label);
+    let mut tail = format!("{} {}", r.value, r.unit);
+    if head.chars().count() + 1 + tail.chars().count() > width {
+        tail = r.value.clone();
+    }
     let pad = width
         .saturating_sub(head.chars().count() + tail.chars().count())
         .max(1);
@@ -29,10 +33,10 @@ pub fn summary(app: &App) -> Vec<Line<'static>> {
     let (b, rb) = app.balance();
     vec![
         Line::from(vec![
-            Span::raw(format!("lap {} Δref ", fmt_time(app.lap.lap_time_s))),
+            Span::raw(format!("{} Δref ", fmt_time(app.lap.lap_time_s))),
             Span::styled(format!("{} s", fmt_delta(d)), th.bold()),
         ]),
-        Line::styled("Δ balance deg (+ understeer)", th.dim()),
+        Line::styled("Δ balance ° (+ understeer)", th.dim()),
         Line::from(format!(
             "E {:+.2} M {:+.2} X {:+.2}",
             b.entry - rb.entry,
@@ -44,7 +48,11 @@ pub fn summary(app: &App) -> Vec<Line<'static>> {
 
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
     let th = app.theme;
-    let block = Block::bordered().title(" setup ([ ] change, ~ not simulated) ");
+    let block = Block::bordered().title(if area.width >= 40 {
+        " setup ([ ] change, ~ not simulated) "
+    } else {
+        " setup [ ] "
+    });
     let inner = block.inner(area);
     f.render_widget(block, area);
     let [list_area, sum_area] =

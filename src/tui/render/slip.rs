@@ -91,12 +91,19 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
             Span::raw(format!("balance {b:+.2}° ")),
             Span::styled(label, th.style(lc).patch(th.bold())),
         ]),
-        Line::from(format!(
-            "road wheel {:+.2}°  steering {:+.0}°",
-            s.steer_road_deg, s.steer_wheel_deg
-        )),
+        Line::from(if inner.width >= 32 {
+            format!(
+                "road wheel {:+.2}°  steering {:+.0}°",
+                s.steer_road_deg, s.steer_wheel_deg
+            )
+        } else {
+            format!(
+                "road {:+.2}° wheel {:+.0}°",
+                s.steer_road_deg, s.steer_wheel_deg
+            )
+        }),
         Line::styled(
-            format!("| = peak grip: F {:.1}° R {:.1}°", peaks.0, peaks.1),
+            format!("| peak F {:.1}° R {:.1}°", peaks.0, peaks.1),
             th.dim(),
         ),
     ];

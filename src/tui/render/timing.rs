@@ -9,9 +9,17 @@ use ratatui::style::Color;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph};
 
-/// Rows the panel needs (borders included).
-pub fn height(app: &App) -> u16 {
-    2 + 3 + app.lap.sectors_s.len().max(1) as u16 + 2
+/// Inner width from which the panel uses its compact wide lines.
+pub const WIDE: u16 = 34;
+
+/// Rows the panel needs (borders included) at a panel `width`.
+pub fn height(app: &App, width: u16) -> u16 {
+    let head = if width.saturating_sub(2) >= WIDE {
+        3
+    } else {
+        5
+    };
+    2 + head + app.lap.sectors_s.len().max(1) as u16 + 2
 }
 
 fn delta_color(d: f64) -> Color {
@@ -24,38 +32,59 @@ fn delta_color(d: f64) -> Color {
     }
 }
 
-/// The panel's lines.
-pub fn lines(app: &App) -> Vec<Line<'static>> {
+/// The panel's lines at inner width `width`.
+pub fn lines(app: &App, width: u16) -> Vec<Line<'static>> {
     let th = app.theme;
     let lap = &app.lap;
     let rf = &app.reference;
     let d_lap = lap.lap_time_s - rf.lap_time_s;
     let d_here = app.view.delta_here_s;
     let s = lap.samples.get(app.idx);
-    let mut out = vec![
-        Line::from(vec![
-            Span::raw(format!(
-                "lap  {:>9} ref {} ",
-                fmt_time(lap.lap_time_s),
-                fmt_time(rf.lap_time_s)
+    let mut out = if width < WIDE {
+        vec![
+            Line::from(vec![
+                Span::raw(format!("lap  {:>9} Δ ", fmt_time(lap.lap_time_s))),
+                Span::styled(fmt_delta(d_lap), th.style(delta_color(d_lap))),
+            ]),
+            Line::from(format!("ref  {:>9}", fmt_time(rf.lap_time_s))),
+            Line::from(vec![
+                Span::raw(format!("time {:>9} Δ ", fmt_time(app.playback.t_s))),
+                Span::styled(fmt_delta(d_here), th.style(delta_color(d_here))),
+            ]),
+            Line::from(format!(
+                "{:.0} m  gear {}  {:.0} rpm",
+                s.map_or(0.0, |s| s.s_m),
+                s.map_or(0, |s| s.gear),
+                s.map_or(0.0, |s| s.rpm)
             )),
-            Span::styled(fmt_delta(d_lap), th.style(delta_color(d_lap))),
-        ]),
-        Line::from(vec![
-            Span::raw(format!(
-                "time {:>9} at {:.0} m Δ ",
-                fmt_time(app.playback.t_s),
-                s.map_or(0.0, |s| s.s_m)
+            Line::from(format!("limit {}", s.map_or("-", |s| s.limit.as_str()))),
+        ]
+    } else {
+        vec![
+            Line::from(vec![
+                Span::raw(format!(
+                    "lap  {:>9} ref {} ",
+                    fmt_time(lap.lap_time_s),
+                    fmt_time(rf.lap_time_s)
+                )),
+                Span::styled(fmt_delta(d_lap), th.style(delta_color(d_lap))),
+            ]),
+            Line::from(vec![
+                Span::raw(format!(
+                    "time {:>9} at {:.0} m Δ ",
+                    fmt_time(app.playback.t_s),
+                    s.map_or(0.0, |s| s.s_m)
+                )),
+                Span::styled(fmt_delta(d_here), th.style(delta_color(d_here))),
+            ]),
+            Line::from(format!(
+                "gear {} {:.0} rpm limit {}",
+                s.map_or(0, |s| s.gear),
+                s.map_or(0.0, |s| s.rpm),
+                s.map_or("-", |s| s.limit.as_str())
             )),
-            Span::styled(fmt_delta(d_here), th.style(delta_color(d_here))),
-        ]),
-        Line::from(format!(
-            "gear {} {:.0} rpm limit {}",
-            s.map_or(0, |s| s.gear),
-            s.map_or(0.0, |s| s.rpm),
-            s.map_or("-", |s| s.limit.as_str())
-        )),
-    ];
+        ]
+    };
     if lap.sectors_s.is_empty() {
         out.push(Line::from("sectors --"));
     }
@@ -81,7 +110,8 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
 
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
     f.render_widget(
-        Paragraph::new(lines(app)).block(Block::bordered().title(" timing ")),
+        Paragraph::new(lines(app, area.width.saturating_sub(2)))
+            .block(Block::bordered().title(" timing ")),
         area,
     );
 }

@@ -67,7 +67,11 @@ fn chart<'a>(app: &App, t: &'a Trace<'a>, xw: [f64; 2], cursor: &'a [(f64, f64);
 }
 
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
-    let block = Block::bordered().title(" traces vs distance (grey: reference) ");
+    let block = Block::bordered().title(if area.width >= 42 {
+        " traces vs distance (grey: reference) "
+    } else {
+        " traces (grey: ref) "
+    });
     let inner = block.inner(area);
     f.render_widget(block, area);
     let Some(s) = app.lap.samples.get(app.idx) else {
