@@ -249,10 +249,31 @@ fn traces_show_current_and_reference() {
 
 #[test]
 fn setup_panel_lists_every_setup_parameter() {
-    let a = app_with_laps();
+    // Fixed values (10 steps above each minimum) so the snapshot does not
+    // follow the shipped car's setup.
+    let mut spec = apex::car::CarSpec::default_car();
+    for p in apex::car::SETUP_PARAMS {
+        let v = p.min + 10.0 * p.step;
+        spec.set(p.key, toml::Value::Float(v)).unwrap();
+    }
+    let mut a = apex::tui::App::new(
+        spec,
+        apex::track::Track::circle(60.0, 5.0),
+        apex::sim::SimOptions::default(),
+    )
+    .unwrap();
+    a.theme = apex::tui::theme::Theme::plain();
+    a.load_laps(
+        square_lap("Square", |_| 30.0),
+        square_lap("Square", |_| 28.0),
+    );
     let text = render_panel(&a, 40, 24, setup::render);
-    for r in &a.setup_rows {
+    for (r, p) in a.setup_rows.iter().zip(apex::car::SETUP_PARAMS) {
         assert!(text.contains(&r.label), "{}\n{text}", r.label);
+        let v = p.min + 10.0 * p.step;
+        let d = apex::tui::app::step_decimals(p.step);
+        assert_eq!(r.value, format!("{v:.d$}"), "{}", p.key);
+        assert!(!r.changed);
     }
     assert!(text.contains("N/mm") && text.contains("bar"));
     assert_snapshot("setup", &text);
