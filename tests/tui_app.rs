@@ -410,10 +410,16 @@ fn envelope_radius_and_trail_helpers() {
     }
     // Utilisation in the App is |a| / radius in that direction.
     let mut a = app_with_laps();
-    a.seek_index(20);
-    let s = a.lap.samples[20];
+    a.seek_index(15);
+    let s = a.lap.samples[15];
     let combined = s.ay_mps2.hypot(s.ax_mps2) / apex::G_MPS2;
-    let r = tapp::envelope_radius(&a.view.envelope_g, s.ay_mps2, s.ax_mps2).unwrap();
+    let r = tapp::envelope_radius(&a.view.envelope_g, -s.ay_mps2, s.ax_mps2).unwrap();
+    // Screen coordinates: a left turn (ay > 0) puts the point left of centre.
+    assert!(
+        s.ay_mps2 > 0.0 && a.view.point_g.0 < 0.0,
+        "{:?}",
+        a.view.point_g
+    );
     assert!((a.view.utilisation.unwrap() - combined / r).abs() < 1e-12);
 
     // Trail: the last 3 s, oldest first, ages falling to zero, wrapping
@@ -473,4 +479,47 @@ fn track_loaded_through_the_cli_path() {
         .expect("out-of-range input is an error")
         .to_string();
     assert!(msg.contains("setup.spring_front_n_per_mm"), "{msg}");
+}
+
+/// The g-g panel's envelope is the vehicle model's at the car's speed: with
+/// downforce the lateral limit at the fastest station exceeds the one at
+/// the slowest, and the lap's fixed axis scale holds both.
+#[test]
+fn gg_envelope_follows_speed_on_a_fixed_scale() {
+    let mut a = default_app();
+    let lap = a.lap.clone();
+    let by_speed = |f: fn(f64, f64) -> bool| {
+        (0..lap.samples.len())
+            .reduce(|i, j| {
+                if f(lap.samples[j].v_mps, lap.samples[i].v_mps) {
+                    j
+                } else {
+                    i
+                }
+            })
+            .unwrap()
+    };
+    let slow = by_speed(|a, b| a < b);
+    let fast = by_speed(|a, b| a > b);
+    let lat = |a: &App| {
+        a.view
+            .envelope_g
+            .iter()
+            .map(|p| p.0.abs())
+            .fold(0.0, f64::max)
+    };
+    a.seek_index(slow);
+    let (lat_slow, half_slow) = (lat(&a), a.view.gg_half_g);
+    a.seek_index(fast);
+    let (lat_fast, half_fast) = (lat(&a), a.view.gg_half_g);
+    assert!(
+        lap.samples[fast].v_mps > lap.samples[slow].v_mps + 10.0,
+        "the lap has a speed range"
+    );
+    assert!(
+        lat_fast > lat_slow,
+        "downforce: {lat_fast} g at speed vs {lat_slow} g slow"
+    );
+    assert_eq!(half_slow, half_fast, "one scale for the lap");
+    assert!(half_fast >= lat_fast && half_fast >= lat_slow);
 }

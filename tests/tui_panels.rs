@@ -54,11 +54,14 @@ fn gg_diagram_at_a_known_point() {
         (1.0, 0.5, 0.0),
     ];
     a.view.utilisation = Some(1.118 / 1.5);
+    a.view.gg_half_g = 1.65;
     let (w, h) = (40, 22);
     let text = render_panel(&a, w, h, gg::render);
     assert!(text.contains("g-g  108 km/h  util 75%"), "{text}");
-    let half = gg::axis_half_g(&a.view.envelope_g, a.view.point_g);
-    assert!((half - 1.65).abs() < 1e-9, "axes are the envelope + 10 %");
+    let half = gg::axis_half_g(a.view.gg_half_g, &a.view.envelope_g, a.view.point_g);
+    assert!((half - 1.65).abs() < 1e-9, "the lap's scale");
+    // An envelope beyond the lap's scale widens the axes to it plus 10 %.
+    assert!((gg::axis_half_g(1.0, &a.view.envelope_g, (0.0, 0.0)) - 1.65).abs() < 1e-9);
     // The current point is drawn where (1.0, 0.5) g falls, and its mirror
     // image on the other side (no trail there) is empty.
     let (c, r) = cell_of(w, h, half, 1.0, 0.5);

@@ -331,12 +331,16 @@ pub struct SetupRow {
 /// and change.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct View {
-    /// Friction envelope at the current speed as `(lateral g, longitudinal g)`.
+    /// Friction envelope at the current speed as `(rightward g, forward g)`:
+    /// screen coordinates of the g-g diagram, where the point moves the way
+    /// the acceleration points as the driver sees it (a left turn to the
+    /// left, braking down). `Sample::ay_mps2` is positive to the left, so
+    /// rightward g is `-ay/g`.
     pub envelope_g: Vec<(f64, f64)>,
     pub envelope_speed_mps: f64,
-    /// Trail of the last [`TRAIL_S`] seconds: `(lateral g, longitudinal g, age s)`, oldest first.
+    /// Trail of the last [`TRAIL_S`] seconds: `(rightward g, forward g, age s)`, oldest first.
     pub trail_g: Vec<(f64, f64, f64)>,
-    /// Current point `(lateral g, longitudinal g)`.
+    /// Current point `(rightward g, forward g)`.
     pub point_g: (f64, f64),
     /// Combined acceleration over the envelope radius in its direction.
     pub utilisation: Option<f64>,
@@ -344,6 +348,29 @@ pub struct View {
     pub peak_slip_deg: (f64, f64),
     /// Current time minus reference time at the current distance [s].
     pub delta_here_s: f64,
+    /// Half range of the g-g axes [g], fixed for a lap (see [`gg_scale_g`])
+    /// so the envelope visibly grows and shrinks with speed.
+    pub gg_half_g: f64,
+}
+
+/// The g-g axis half range for a lap: the largest extent of the envelope
+/// over five speeds from the lap's slowest to its fastest, and of the lap's
+/// own accelerations, plus 10 %; at least 1 g.
+pub fn gg_scale_g(model: &VehicleModel, lap: &Lap) -> f64 {
+    let (lo, hi) = (lap.min_speed_mps(), lap.top_speed_mps());
+    let mut m: f64 = 0.0;
+    if lo.is_finite() && hi.is_finite() {
+        for k in 0..5 {
+            let v = lo + (hi - lo) * k as f64 / 4.0;
+            for (ax, ay) in model.gg_envelope(v, 24) {
+                m = m.max(ax.abs().max(ay.abs()) / G);
+            }
+        }
+    }
+    for s in &lap.samples {
+        m = m.max(s.ax_mps2.abs().max(s.ay_mps2.abs()) / G);
+    }
+    (m * 1.1).max(1.0)
 }
 
 /// The trainer.
@@ -721,6 +748,7 @@ impl App {
         self.traces = Traces::from_lap(&lap);
         self.map = MapData::from_lap(&lap);
         self.lap = lap;
+        self.view.gg_half_g = 0.0;
         self.idx = self.lap.index_at_distance(s);
         self.playback.t_s = self.lap.samples.get(self.idx).map_or(0.0, |x| x.t_s);
         self.refresh_setup_rows();
@@ -783,20 +811,23 @@ impl App {
         let Some(s) = self.lap.samples.get(self.idx).copied() else {
             return;
         };
+        if self.view.gg_half_g <= 0.0 {
+            self.view.gg_half_g = gg_scale_g(&self.model, &self.lap);
+        }
         if self.view.envelope_g.is_empty() || (s.v_mps - self.view.envelope_speed_mps).abs() > 0.25
         {
             self.view.envelope_g = self
                 .model
                 .gg_envelope(s.v_mps, ENVELOPE_POINTS)
                 .into_iter()
-                .map(|(ax, ay)| (ay / G, ax / G))
+                .map(|(ax, ay)| (-ay / G, ax / G))
                 .collect();
             self.view.envelope_speed_mps = s.v_mps;
             self.view.peak_slip_deg = self.model.peak_slip_angles_deg(s.v_mps);
         }
-        self.view.point_g = (s.ay_mps2 / G, s.ax_mps2 / G);
+        self.view.point_g = (-s.ay_mps2 / G, s.ax_mps2 / G);
         let combined = (s.ay_mps2.powi(2) + s.ax_mps2.powi(2)).sqrt() / G;
-        self.view.utilisation = envelope_radius(&self.view.envelope_g, s.ay_mps2, s.ax_mps2)
+        self.view.utilisation = envelope_radius(&self.view.envelope_g, -s.ay_mps2, s.ax_mps2)
             .filter(|r| *r > 1e-9)
             .map(|r| combined / r);
         self.view.trail_g = trail(&self.lap, self.idx, TRAIL_S);
@@ -928,7 +959,7 @@ fn built_value(car: &Car, key: &str) -> Option<f64> {
 }
 
 /// The g-g trail ending at station `idx`: the stations of the last `span_s`
-/// seconds as `(lateral g, longitudinal g, age s)`, oldest first (wrapping
+/// seconds as `(rightward g, forward g, age s)` (see [`View::envelope_g`]), oldest first (wrapping
 /// into the end of a closed lap).
 pub fn trail(lap: &Lap, idx: usize, span_s: f64) -> Vec<(f64, f64, f64)> {
     let n = lap.samples.len();
@@ -947,7 +978,7 @@ pub fn trail(lap: &Lap, idx: usize, span_s: f64) -> Vec<(f64, f64, f64)> {
         if age > span_s {
             break;
         }
-        out.push((s.ay_mps2 / G, s.ax_mps2 / G, age));
+        out.push((-s.ay_mps2 / G, s.ax_mps2 / G, age));
         if i == 0 {
             if !lap.closed {
                 break;

@@ -38,7 +38,7 @@ pub fn sample(s_m: f64) -> Sample {
     }
 }
 
-/// A closed square-ish lap: a 400 m square with rounded corners (radius
+/// A closed square-ish lap: a 100 m square with rounded corners (radius
 /// 20 m), stations every 5 m at speed `v(s)`; times integrate `ds / v`.
 /// Lateral acceleration is `v^2 kappa`, slip angles scale with it.
 pub fn square_lap(name: &str, v: impl Fn(f64) -> f64) -> Lap {

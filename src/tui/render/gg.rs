@@ -1,6 +1,7 @@
 //! g-g diagram: lateral against longitudinal acceleration in g on a braille
 //! canvas with equal scales; the friction envelope at the current speed,
-//! a fading trail and the current point.
+//! a fading trail and the current point. Drawn as the driver feels it: a
+//! left turn to the left, acceleration up, braking down.
 
 use super::equal_bounds;
 use crate::tui::app::{App, TRAIL_S};
@@ -11,14 +12,19 @@ use ratatui::symbols::Marker;
 use ratatui::widgets::Block;
 use ratatui::widgets::canvas::{Canvas, Line as CLine};
 
-/// Half range of the axes [g]: the envelope's extent plus 10 %, at least 1 g.
-pub fn axis_half_g(envelope: &[(f64, f64)], point: (f64, f64)) -> f64 {
+/// Half range of the axes [g]: the lap's fixed scale, widened (extent plus
+/// 10 %) only if the envelope or the point would fall off it.
+pub fn axis_half_g(lap_half_g: f64, envelope: &[(f64, f64)], point: (f64, f64)) -> f64 {
     let m = envelope
         .iter()
         .chain(std::iter::once(&point))
         .map(|&(x, y)| x.abs().max(y.abs()))
         .fold(0.0, f64::max);
-    (m * 1.1).max(1.0)
+    if m <= lap_half_g {
+        lap_half_g.max(1.0)
+    } else {
+        (m * 1.1).max(1.0)
+    }
 }
 
 /// Colour of a trail segment of age `age_s` (newer = brighter).
@@ -52,7 +58,7 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
     let block = Block::bordered().title(title(app, area.width));
     let inner = block.inner(area);
     let v = &app.view;
-    let half = axis_half_g(&v.envelope_g, v.point_g);
+    let half = axis_half_g(v.gg_half_g, &v.envelope_g, v.point_g);
     let (xb, yb) = equal_bounds(inner.width, inner.height, 0.0, 0.0, half);
     let canvas = Canvas::default()
         .block(block)
@@ -85,7 +91,8 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
             ctx.draw(&CLine::new(px, py - d, px, py + d, pc));
             ctx.print(xb[0], yb[1], "accel");
             ctx.print(xb[0], yb[0], "brake");
-            ctx.print(xb[1] - 0.25 * (xb[1] - xb[0]), 0.0, "lat g");
+            ctx.print(xb[0], 0.0, "L");
+            ctx.print(xb[1] - 0.04 * (xb[1] - xb[0]), 0.0, "R");
         });
     f.render_widget(canvas, area);
 }
