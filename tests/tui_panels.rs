@@ -403,3 +403,46 @@ fn no_color_draws_without_colours() {
         }
     }
 }
+
+#[test]
+fn troubleshooter_shows_working_while_diagnosing() {
+    let mut a = app_with_laps();
+    let (complaints, _) = diagnosis();
+    a.mode = Mode::Doctor;
+    a.doctor.complaints = complaints;
+    a.doctor.state = apex::tui::troubleshooter::DoctorState::Working {
+        complaint: "mid-understeer".into(),
+        since_frame: 0,
+    };
+    let text = render_panel(&a, 118, 20, doctor::render);
+    assert!(
+        text.contains("working: simulating the remedies for mid-understeer"),
+        "{text}"
+    );
+    // A failure is shown, not swallowed.
+    a.doctor.state = apex::tui::troubleshooter::DoctorState::Failed("no such complaint".into());
+    let text = render_panel(&a, 118, 20, doctor::render);
+    assert!(
+        text.contains("could not diagnose") && text.contains("no such complaint"),
+        "{text}"
+    );
+}
+
+#[test]
+fn debug_overlay_shows_render_and_resim_percentiles() {
+    let mut a = app_with_laps();
+    for ms in [1u64, 2, 3, 4, 100] {
+        a.stats.record_render(std::time::Duration::from_millis(ms));
+    }
+    a.update(apex::tui::Event::char('d'));
+    assert!(a.show_debug);
+    let text = apex::tui::buffer_text(&render_to_buffer(&a, 120, 40));
+    // p50 of 1..4,100 ms is 3 ms, p99 and max the 100 ms frame.
+    assert!(
+        text.contains("render p50 3.00 p99 100.03 max 100.03 ms"),
+        "{text}"
+    );
+    assert!(text.contains("resim  p50"), "{text}");
+    let report = a.stats.report();
+    assert!(report.starts_with("render  n=5"), "{report}");
+}

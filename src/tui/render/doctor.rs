@@ -98,12 +98,7 @@ pub fn remedy_detail(r: &Remedy) -> Vec<String> {
 
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
     let th = app.theme;
-    let rect = Rect {
-        x: area.x + 1,
-        y: area.y,
-        width: area.width.saturating_sub(2),
-        height: area.height,
-    };
+    let rect = area;
     f.render_widget(Clear, rect);
     let block = Block::bordered().title(format!(
         " troubleshooter: {} on {} ",
