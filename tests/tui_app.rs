@@ -523,3 +523,36 @@ fn gg_envelope_follows_speed_on_a_fixed_scale() {
     assert_eq!(half_slow, half_fast, "one scale for the lap");
     assert!(half_fast >= lat_fast && half_fast >= lat_slow);
 }
+
+/// A remedy outside `[setup]` (aero balance) shows under the setup list and
+/// goes into the saved file, so the file reproduces the car that was shown.
+#[test]
+fn changes_outside_setup_are_shown_and_saved() {
+    let dir = tmpdir("other");
+    let mut a = app();
+    a.save_dir = dir.clone();
+    let key = "aero.front_downforce_fraction";
+    let new = a.spec.get_f64(key).unwrap() + 0.02;
+    a.apply_change(key, new).unwrap();
+    assert_eq!(a.other_changes, vec![(key, new)]);
+    let text = apex::tui::buffer_text(&apex::tui::render_to_buffer(&a, 120, 40));
+    assert!(
+        text.contains(&format!("*{key}")) && text.contains(&format!("{new:.2}│")),
+        "{text}"
+    );
+    a.update(Event::char('s'));
+    a.update(Event::key(KeyCode::Enter));
+    let Some(file) = std::fs::read_dir(&dir).unwrap().next() else {
+        panic!("nothing saved: {}", a.status)
+    };
+    let path = file.unwrap().path();
+    let saved = std::fs::read_to_string(&path).unwrap();
+    let mut spec = CarSpec::default_car();
+    spec.apply_setup_text("saved", &saved).unwrap();
+    assert_eq!(spec.get_f64(key), Some(new));
+    assert_eq!(spec.get("setup"), a.spec.get("setup"));
+    // Reset drops it again.
+    a.update(Event::char('r'));
+    assert!(a.other_changes.is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -400,6 +400,9 @@ pub struct App {
     pub view: View,
     pub setup_sel: usize,
     pub setup_rows: Vec<SetupRow>,
+    /// Tunable keys outside `[setup]` (aero, mass, ...) that differ from the
+    /// file, e.g. after a troubleshooter remedy: `(key, value)`.
+    pub other_changes: Vec<(&'static str, f64)>,
     pub mode: Mode,
     pub show_debug: bool,
     pub doctor: Troubleshooter,
@@ -443,6 +446,7 @@ impl App {
             view: View::default(),
             setup_sel: 0,
             setup_rows: Vec::new(),
+            other_changes: Vec::new(),
             mode: Mode::Normal,
             show_debug: false,
             doctor: Troubleshooter::default(),
@@ -781,7 +785,39 @@ impl App {
         self.refresh_view();
     }
 
+    /// The text of a setup file for the current car: its `[setup]` table
+    /// plus every other tunable key changed from the file (as its own
+    /// table), so applying the file to the car reproduces this setup.
+    pub fn setup_file_text(&self) -> String {
+        let mut out = toml::Table::new();
+        if let Some(s) = self.spec.doc.get("setup") {
+            out.insert("setup".to_string(), s.clone());
+        }
+        for (key, value) in &self.other_changes {
+            let Some((section, name)) = key.split_once('.') else {
+                continue;
+            };
+            let t = out
+                .entry(section.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let toml::Value::Table(t) = t {
+                t.insert(name.to_string(), toml::Value::Float(*value));
+            }
+        }
+        toml::to_string(&out).unwrap_or_default()
+    }
+
     fn refresh_setup_rows(&mut self) {
+        self.other_changes = crate::car::OTHER_PARAMS
+            .iter()
+            .filter_map(|p| {
+                let now = self.spec.get_f64(p.key)?;
+                match self.spec_file.get_f64(p.key) {
+                    Some(f) if (f - now).abs() <= 1e-12 => None,
+                    _ => Some((p.key, now)),
+                }
+            })
+            .collect();
         self.setup_rows = SETUP_PARAMS
             .iter()
             .map(|p| {
@@ -875,7 +911,7 @@ impl App {
     /// Write the current `[setup]` table; `false` if it was not written.
     fn save_setup(&mut self, input: &str, force: bool) -> bool {
         let path = self.save_path(input);
-        match crate::fsutil::write_atomic(&path, self.spec.setup_toml().as_bytes(), force) {
+        match crate::fsutil::write_atomic(&path, self.setup_file_text().as_bytes(), force) {
             Ok(()) => {
                 self.status = format!("setup saved to {}", path.display());
                 true

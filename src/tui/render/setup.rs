@@ -3,7 +3,7 @@
 //! reference and the change in entry/mid/exit balance.
 
 use super::{fmt_delta, fmt_time};
-use crate::tui::app::{App, SetupRow};
+use crate::tui::app::{App, SetupRow, step_decimals};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
@@ -24,6 +24,24 @@ pub fn row_text(r: &SetupRow, width: usize) -> String {
         .saturating_sub(head.chars().count() + tail.chars().count())
         .max(1);
     format!("{head}{}{tail}", " ".repeat(pad))
+}
+
+/// A changed key outside `[setup]`: `*key   value`, the key cut (`…`) so
+/// the value always shows.
+pub fn other_text(key: &str, value: &str, width: usize) -> String {
+    let room = width.saturating_sub(value.chars().count() + 2);
+    let key: String = if key.chars().count() > room {
+        key.chars()
+            .take(room.saturating_sub(1))
+            .chain(std::iter::once('…'))
+            .collect()
+    } else {
+        key.to_string()
+    };
+    let pad = width
+        .saturating_sub(1 + key.chars().count() + value.chars().count())
+        .max(1);
+    format!("*{key}{}{value}", " ".repeat(pad))
 }
 
 /// The summary lines under the list.
@@ -48,16 +66,30 @@ pub fn summary(app: &App) -> Vec<Line<'static>> {
 
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
     let th = app.theme;
-    let block = Block::bordered().title(if area.width >= 40 {
-        " setup ([ ] change, ~ not simulated) "
+    let block = Block::bordered().title(if area.width >= 38 {
+        " setup ([ ] change, ~ not modelled) "
     } else {
         " setup [ ] "
     });
     let inner = block.inner(area);
     f.render_widget(block, area);
-    let [list_area, sum_area] =
-        Layout::vertical([Constraint::Min(1), Constraint::Length(3)]).areas(inner);
-    let w = list_area.width as usize;
+    let w = inner.width as usize;
+    let other = app.other_changes.len().min(3) as u16;
+    let [list_area, other_area, sum_area] = Layout::vertical([
+        Constraint::Min(1),
+        Constraint::Length(other),
+        Constraint::Length(3),
+    ])
+    .areas(inner);
+    let other_lines: Vec<Line> = app
+        .other_changes
+        .iter()
+        .map(|(k, v)| {
+            let d = crate::car::param_spec(k).map_or(3, |p| step_decimals(p.step));
+            Line::styled(other_text(k, &format!("{v:.d$}"), w), th.bold())
+        })
+        .collect();
+    f.render_widget(Paragraph::new(other_lines), other_area);
     let items: Vec<ListItem> = app
         .setup_rows
         .iter()
