@@ -69,3 +69,20 @@ fn bad_car_key_is_an_input_error() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("setup.spring_front_n_per_mm"), "{err}");
 }
+
+#[test]
+fn tui_without_a_terminal_refuses_instead_of_hanging() {
+    let out = apex()
+        .arg("tui")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("not a terminal") && err.contains("--headless"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+}

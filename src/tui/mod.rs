@@ -122,6 +122,15 @@ pub fn headless(app: &mut App, frames: u32, size: (u16, u16)) -> Result<String, 
 /// `apex tui` (and `apex` on a terminal): the text to print when it ends
 /// (the headless frame and/or the `--stats` report).
 pub fn run(opts: &TuiOptions) -> Result<String, Error> {
+    use std::io::IsTerminal;
+    if opts.headless_frames.is_none() && !std::io::stdout().is_terminal() {
+        return Err(crate::InputError::new(
+            "apex tui",
+            "standard output",
+            "is not a terminal; use --headless to print frames instead",
+        )
+        .into());
+    }
     let mut app = load_app(opts)?;
     let mut out = String::new();
     if let Some(n) = opts.headless_frames {
