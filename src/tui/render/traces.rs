@@ -35,10 +35,16 @@ struct Trace<'a> {
 fn chart<'a>(app: &App, t: &'a Trace<'a>, xw: [f64; 2], cursor: &'a [(f64, f64); 2]) -> Chart<'a> {
     let th = app.theme;
     let mut ds = Vec::new();
+    // Without colour the reference is told apart by its marker.
+    let ref_marker = if th.color {
+        Marker::Braille
+    } else {
+        Marker::Dot
+    };
     for r in &t.refs {
         ds.push(
             Dataset::default()
-                .marker(Marker::Braille)
+                .marker(ref_marker)
                 .graph_type(GraphType::Line)
                 .style(Style::default().fg(th.reference()))
                 .data(window(r, xw[0], xw[1])),
@@ -67,10 +73,11 @@ fn chart<'a>(app: &App, t: &'a Trace<'a>, xw: [f64; 2], cursor: &'a [(f64, f64);
 }
 
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
+    let mark = if app.theme.color { "grey" } else { "•" };
     let block = Block::bordered().title(if area.width >= 42 {
-        " traces vs distance (grey: reference) "
+        format!(" traces vs distance (reference: {mark}) ")
     } else {
-        " traces (grey: ref) "
+        format!(" traces (ref: {mark}) ")
     });
     let inner = block.inner(area);
     f.render_widget(block, area);
@@ -91,6 +98,15 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
         .map(|p| p.1)
         .fold(10.0, f64::max)
         * 1.05;
+    // Speed axis from just below the slowest point of either lap, so the
+    // differences between the laps use the panel's height.
+    let vmin = tr
+        .speed_kph
+        .iter()
+        .chain(&rt.speed_kph)
+        .map(|p| p.1)
+        .fold(vmax, f64::min);
+    let vmin = (vmin - 0.1 * (vmax - vmin) - 1.0).max(0.0);
     let gmax = symmetric(&tr.lat_g, 0.5).max(symmetric(&rt.lat_g, 0.5));
     let traces = [
         Trace {
@@ -102,7 +118,7 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
             cur: vec![&tr.speed_kph],
             refs: vec![&rt.speed_kph],
             colors: vec![Color::Cyan],
-            y: [0.0, vmax],
+            y: [vmin, vmax],
         },
         Trace {
             title: format!(
