@@ -859,8 +859,12 @@ impl App {
                 .map(|(ax, ay)| (-ay / G, ax / G))
                 .collect();
             self.view.envelope_speed_mps = s.v_mps;
-            self.view.peak_slip_deg = self.model.peak_slip_angles_deg(s.v_mps);
         }
+        // The peak-grip slip angles at this station's own loads (they grow
+        // with the load on the outside tyres).
+        self.view.peak_slip_deg =
+            self.model
+                .peak_slip_angles_at_deg(s.v_mps, s.ax_mps2, s.ay_mps2, s.curvature_per_m);
         self.view.point_g = (-s.ay_mps2 / G, s.ax_mps2 / G);
         let combined = (s.ay_mps2.powi(2) + s.ax_mps2.powi(2)).sqrt() / G;
         self.view.utilisation = envelope_radius(&self.view.envelope_g, -s.ay_mps2, s.ax_mps2)

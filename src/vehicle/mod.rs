@@ -900,6 +900,24 @@ impl VehicleModel {
         pts
     }
 
+    /// Slip angle at which each axle reaches its peak lateral force [deg],
+    /// front and rear, at the operating point `(v, ax, ay)` on a flat road
+    /// with path curvature `kappa`: the peak of the sum of its two tyres'
+    /// curves with their own loads, cambers and friction-ellipse derates.
+    pub fn peak_slip_angles_at_deg(
+        &self,
+        v: f64,
+        ax: f64,
+        ay: f64,
+        curvature_per_m: f64,
+    ) -> (f64, f64) {
+        let st = self.evaluate(v, ax, ay, &Conditions::flat(curvature_per_m));
+        (
+            st.front.alpha_at_capacity_rad.to_degrees(),
+            st.rear.alpha_at_capacity_rad.to_degrees(),
+        )
+    }
+
     /// Slip angle of peak lateral grip of the front and rear axle [deg] at
     /// `speed_mps` in a straight line (static plus aerodynamic loads).
     pub fn peak_slip_angles_deg(&self, speed_mps: f64) -> (f64, f64) {
