@@ -74,6 +74,28 @@ fn bench(c: &mut Criterion) {
         b.iter(|| exact.run(black_box(&track), 5.0).unwrap())
     });
     g.finish();
+
+    // A real circuit: Catalunya (4.6 km) from the TUM database with its
+    // minimum-curvature racing line, when the shared data is present.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/tumftm-racetrack-database/tracks/Catalunya.csv");
+    if path.exists() {
+        let real = apex::track::load(&path, &apex::track::LoadOptions::default()).unwrap();
+        eprintln!("Catalunya: {:.0} m", real.length_m);
+        let mut g = c.benchmark_group("lap_catalunya_step5m");
+        g.bench_function("simulate (envelope build + lap)", |b| {
+            b.iter(|| simulate(black_box(&car), black_box(&real), &opts).unwrap())
+        });
+        g.bench_function("lap on a built envelope", |b| {
+            b.iter(|| sim.run(black_box(&real), 5.0).unwrap())
+        });
+        g.finish();
+    } else {
+        eprintln!(
+            "skipping the Catalunya benchmark: {} not found",
+            path.display()
+        );
+    }
 }
 
 criterion_group!(benches, bench);
