@@ -94,6 +94,28 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Troubleshoot a handling complaint: the chart's causes, each remedy simulated and ranked
+    Doctor {
+        /// The complaint: an id (see --list) or the driver's words, e.g. "won't turn in"
+        complaint: Option<String>,
+        #[command(flatten)]
+        car: CarOpts,
+        /// Track file; default: the embedded circuit
+        #[arg(long, value_name = "FILE")]
+        track: Option<PathBuf>,
+        /// List every complaint with its id and phase
+        #[arg(long, conflicts_with_all = ["complaint", "detect"])]
+        list: bool,
+        /// Name the complaints the simulated lap shows and diagnose the worst
+        #[arg(long, conflicts_with = "complaint")]
+        detect: bool,
+        /// Station spacing in metres
+        #[arg(long, value_name = "M", default_value_t = 5.0)]
+        step_m: f64,
+        /// Print one JSON object instead of the text report
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn run(cli: Cli) -> Result<(), apex::Error> {
@@ -155,6 +177,27 @@ fn run(cli: Cli) -> Result<(), apex::Error> {
                 lat_accel_mps2,
                 radius_m,
                 json,
+            })?;
+            println!("{out}");
+            Ok(())
+        }
+        Some(Command::Doctor {
+            complaint,
+            car,
+            track,
+            list,
+            detect,
+            step_m,
+            json,
+        }) => {
+            let out = apex::doctor::cmd::doctor(&apex::doctor::cmd::DoctorCommand {
+                car: car.to_args(),
+                track,
+                complaint,
+                list,
+                detect,
+                json,
+                step_m,
             })?;
             println!("{out}");
             Ok(())

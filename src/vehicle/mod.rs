@@ -14,7 +14,9 @@ pub struct VehicleModel {
 
 impl VehicleModel {
     pub fn new(car: &Car) -> VehicleModel {
-        VehicleModel { mu: car.tyre_front.mu_y }
+        VehicleModel {
+            mu: car.tyre_front.mu_y,
+        }
     }
 
     /// The friction envelope at `speed_mps` as a closed polygon of

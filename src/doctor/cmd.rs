@@ -1,0 +1,388 @@
+//! `apex doctor`: the command logic. Functions return the text to print.
+
+use super::{
+    Detection, Diagnosis, Remedy, detect_details, diagnose, diagnose_with_baseline, knowledge_base,
+    match_complaint, match_scores,
+};
+use crate::cli::{CarArgs, load_car, load_track};
+use crate::sim::{PhaseBalance, SimOptions};
+use crate::{Error, InputError};
+use serde_json::{Value, json};
+use std::fmt::Write;
+use std::path::PathBuf;
+
+/// `apex doctor` as given on the command line.
+#[derive(Debug, Clone)]
+pub struct DoctorCommand {
+    pub car: CarArgs,
+    pub track: Option<PathBuf>,
+    /// The complaint text (id or driver's words).
+    pub complaint: Option<String>,
+    pub list: bool,
+    pub detect: bool,
+    pub json: bool,
+    pub step_m: f64,
+}
+
+impl Default for DoctorCommand {
+    fn default() -> Self {
+        DoctorCommand {
+            car: CarArgs::default(),
+            track: None,
+            complaint: None,
+            list: false,
+            detect: false,
+            json: false,
+            step_m: 5.0,
+        }
+    }
+}
+
+fn r(x: f64, d: i32) -> f64 {
+    let p = 10f64.powi(d);
+    (x * p).round() / p
+}
+
+fn balance_json(b: &PhaseBalance) -> Value {
+    json!({ "entry": r(b.entry, 4), "mid": r(b.mid, 4), "exit": r(b.exit, 4) })
+}
+
+/// Run the command.
+pub fn doctor(cmd: &DoctorCommand) -> Result<String, Error> {
+    if cmd.list {
+        return Ok(list(cmd.json));
+    }
+    if !(cmd.step_m.is_finite() && cmd.step_m > 0.0 && cmd.step_m <= 100.0) {
+        return Err(InputError::new(
+            "--step-m",
+            "value",
+            format!("{} is out of range; allowed: (0, 100] m", cmd.step_m),
+        )
+        .into());
+    }
+    let opts = SimOptions {
+        step_m: cmd.step_m,
+        ..SimOptions::default()
+    };
+    if cmd.detect {
+        return detect_cmd(cmd, &opts);
+    }
+    let text = cmd.complaint.as_deref().ok_or_else(|| {
+        InputError::new(
+            "apex doctor",
+            "arguments",
+            "give a complaint (an id or the driver's words), --list or --detect",
+        )
+    })?;
+    let id = resolve(text)?;
+    let (spec, car) = load_car(&cmd.car)?;
+    let track = load_track(cmd.track.as_deref(), &car)?;
+    let d = diagnose(&spec, &track, &id, &opts)?;
+    Ok(if cmd.json {
+        serde_json::to_string_pretty(&diagnosis_value(&d)).expect("json")
+    } else {
+        diagnosis_text(&d)
+    })
+}
+
+/// Match a complaint text or fail with the closest complaints.
+pub fn resolve(text: &str) -> Result<String, Error> {
+    match match_complaint(text) {
+        Ok(id) => Ok(id),
+        Err(closest) => {
+            let kb = knowledge_base();
+            let scores = match_scores(text);
+            let list = closest
+                .iter()
+                .map(|id| {
+                    let title = kb.complaint(id).map(|c| c.title.as_str()).unwrap_or("");
+                    let s = scores
+                        .iter()
+                        .find(|s| &s.0 == id)
+                        .map(|s| s.1)
+                        .unwrap_or(0.0);
+                    format!("{id} ({title}; match {:.0} %)", s.min(1.0) * 100.0)
+                })
+                .collect::<Vec<_>>()
+                .join(", ");
+            Err(InputError::new(
+                "complaint",
+                format!("`{text}`"),
+                format!(
+                    "no complaint matches clearly; closest: {list}. Give an id (apex doctor --list)"
+                ),
+            )
+            .into())
+        }
+    }
+}
+
+/// `apex doctor --list`.
+pub fn list(as_json: bool) -> String {
+    let kb = knowledge_base();
+    if as_json {
+        let v: Vec<Value> = kb
+            .complaints
+            .iter()
+            .map(|c| {
+                json!({
+                    "id": c.id,
+                    "title": c.title,
+                    "phase": c.phase,
+                    "measure": c.measure,
+                    "causes": c.causes.len(),
+                    "modelled_causes": c.causes.iter().filter(|x| x.modelled).count(),
+                })
+            })
+            .collect();
+        return serde_json::to_string_pretty(&v).expect("json");
+    }
+    let mut out = String::new();
+    let w = kb.complaints.iter().map(|c| c.id.len()).max().unwrap_or(10);
+    let _ = writeln!(out, "{:<w$}  {:<8}  causes  complaint", "id", "phase");
+    for c in &kb.complaints {
+        let m = c.causes.iter().filter(|x| x.modelled).count();
+        let _ = writeln!(
+            out,
+            "{:<w$}  {:<8}  {:>2}/{:<2}   {}",
+            c.id,
+            c.phase.as_str(),
+            m,
+            c.causes.len(),
+            c.title
+        );
+    }
+    let _ = write!(
+        out,
+        "causes: simulated/total. apex doctor ID --car F --track F tries the simulated ones."
+    );
+    out
+}
+
+fn detect_cmd(cmd: &DoctorCommand, opts: &SimOptions) -> Result<String, Error> {
+    let (spec, car) = load_car(&cmd.car)?;
+    let track = load_track(cmd.track.as_deref(), &car)?;
+    let lap = crate::sim::simulate(&car, &track, opts)?;
+    let found = detect_details(&lap);
+    let kb = knowledge_base();
+    let diagnosis = match found.first() {
+        Some(worst) => {
+            let c = kb
+                .complaint(&worst.id)
+                .ok_or_else(|| Error::Sim(format!("detected unknown complaint {}", worst.id)))?;
+            Some(diagnose_with_baseline(&spec, &car, &lap, &track, c, opts)?)
+        }
+        None => None,
+    };
+    if cmd.json {
+        let v = json!({
+            "detected": found.iter().map(|d| json!({
+                "complaint": d.id,
+                "severity": r(d.severity, 3),
+                "evidence": d.evidence,
+            })).collect::<Vec<_>>(),
+            "diagnosis": diagnosis.as_ref().map(diagnosis_value),
+        });
+        return Ok(serde_json::to_string_pretty(&v).expect("json"));
+    }
+    let mut out = detection_text(&found);
+    if let Some(d) = &diagnosis {
+        out.push('\n');
+        out.push_str(&diagnosis_text(d));
+    }
+    Ok(out)
+}
+
+/// The detected complaints as text.
+pub fn detection_text(found: &[Detection]) -> String {
+    let mut out = String::new();
+    if found.is_empty() {
+        let _ = writeln!(
+            out,
+            "The simulated lap shows no complaint the doctor can detect (no axle limits most corners, braking or exits)."
+        );
+        return out;
+    }
+    let _ = writeln!(out, "The simulated lap shows:");
+    for d in found {
+        let _ = writeln!(
+            out,
+            "  {:<22} {:>4.0} %  {}",
+            d.id,
+            d.severity * 100.0,
+            d.evidence
+        );
+    }
+    out
+}
+
+fn change_value(rm: &Remedy) -> Value {
+    let values: serde_json::Map<String, Value> = rm
+        .changes
+        .iter()
+        .map(|c| (c.key.clone(), serde_json::to_value(&c.new).expect("json")))
+        .collect();
+    let new_value = match rm.changes.first() {
+        Some(c) => serde_json::to_value(&c.new).expect("json"),
+        None => Value::Null,
+    };
+    json!({
+        "new_value": new_value,
+        "old_value": rm.changes.first().and_then(|c| c.old.as_ref()).map(|v| serde_json::to_value(v).expect("json")),
+        "step": rm.step,
+        "step_percent": rm.step_percent.map(|p| r(p, 2)),
+        "unit": rm.unit,
+        "large_step": rm.large_step,
+        "values": values,
+    })
+}
+
+/// The `apex doctor --json` object.
+pub fn diagnosis_value(d: &Diagnosis) -> Value {
+    json!({
+        "complaint": d.complaint,
+        "title": d.title,
+        "phase": d.phase,
+        "measure": d.measure,
+        "measure_description": d.measure_description,
+        "car": d.car_name,
+        "track": d.track_name,
+        "baseline": {
+            "lap_time_s": r(d.baseline_lap_time_s, 4),
+            "balance_deg": balance_json(&d.baseline_balance_deg),
+            "measure": d.baseline_measure.map(|m| r(m, 5)),
+            "braking_front_first": d.baseline_braking.front_first,
+            "braking_rear_first": d.baseline_braking.rear_first,
+        },
+        "remedies": d.remedies.iter().map(|rm| json!({
+            "parameter": if rm.parameter.is_empty() { Value::Null } else { json!(rm.parameter) },
+            "cause": rm.cause,
+            "change": if rm.changes.is_empty() { Value::Null } else { change_value(rm) },
+            "modelled": rm.modelled,
+            "simulated": rm.lap_time_delta_s.is_some(),
+            "lap_time_delta_s": rm.lap_time_delta_s.map(|x| r(x, 4)),
+            "balance_delta_deg": rm.balance_delta_deg.as_ref().map(balance_json),
+            "improvement": rm.improvement.map(|x| r(x, 5)),
+            "score": rm.score.map(|x| r(x, 4)),
+            "helps": rm.helps,
+            "advice": rm.advice,
+            "not_simulated_reason": rm.not_simulated_reason,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn change_text(rm: &Remedy) -> String {
+    let parts: Vec<String> = rm
+        .changes
+        .iter()
+        .map(|c| {
+            let old = c.old.as_ref().map(|v| v.display()).unwrap_or("?".into());
+            format!("{} {} -> {}", c.key, old, c.new.display())
+        })
+        .collect();
+    let mut s = parts.join(", ");
+    if !rm.unit.is_empty()
+        && rm
+            .changes
+            .iter()
+            .all(|c| matches!(c.new, super::ParamValue::Number(_)))
+    {
+        s.push(' ');
+        s.push_str(&rm.unit);
+    }
+    if let Some(p) = rm.step_percent {
+        let _ = write!(s, " ({p:+.0} %)");
+    }
+    s
+}
+
+/// The diagnosis as text.
+pub fn diagnosis_text(d: &Diagnosis) -> String {
+    let mut out = String::new();
+    let b = &d.baseline_balance_deg;
+    let _ = writeln!(
+        out,
+        "Complaint: {} - {} (phase: {})",
+        d.complaint,
+        d.title,
+        d.phase.as_str()
+    );
+    let _ = writeln!(
+        out,
+        "{} on {}: lap {:.3} s, balance entry {:+.3} mid {:+.3} exit {:+.3} deg (+ = understeer), braking: front first {} / rear first {} stations",
+        d.car_name,
+        d.track_name,
+        d.baseline_lap_time_s,
+        b.entry,
+        b.mid,
+        b.exit,
+        d.baseline_braking.front_first,
+        d.baseline_braking.rear_first
+    );
+    let _ = writeln!(out, "Measure: {}", d.measure_description);
+    let simulated: Vec<&Remedy> = d
+        .remedies
+        .iter()
+        .filter(|r| r.lap_time_delta_s.is_some())
+        .collect();
+    if simulated.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nNo cause of this complaint can be simulated on this car."
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "\nSimulated remedies, best first (score = improvement - {} x lap-time change [s]):",
+            super::LAP_TIME_WEIGHT_PER_S
+        );
+        let _ = writeln!(
+            out,
+            "  #  helps   score   lap d[s]  entry d  mid d   exit d  change"
+        );
+        for (i, rm) in simulated.iter().enumerate() {
+            let bd = rm.balance_delta_deg.unwrap_or_default();
+            let _ = writeln!(
+                out,
+                "{:>3}  {:<5} {:>7.3} {:>+9.3} {:>+8.3} {:>+7.3} {:>+7.3}  {}",
+                i + 1,
+                if rm.helps { "yes" } else { "no" },
+                rm.score.unwrap_or(0.0),
+                rm.lap_time_delta_s.unwrap_or(0.0),
+                bd.entry,
+                bd.mid,
+                bd.exit,
+                change_text(rm)
+            );
+            let _ = writeln!(out, "       {}: {}", rm.cause, rm.advice);
+        }
+    }
+    let rest: Vec<&Remedy> = d
+        .remedies
+        .iter()
+        .filter(|r| r.lap_time_delta_s.is_none())
+        .collect();
+    if !rest.is_empty() {
+        let _ = writeln!(out, "\nNot simulated (advice):");
+        for rm in rest {
+            let key = if rm.parameter.is_empty() {
+                String::new()
+            } else {
+                format!(" [{}]", rm.parameter)
+            };
+            let _ = writeln!(
+                out,
+                "  - {}{}: {} ({})",
+                rm.cause,
+                key,
+                rm.advice,
+                rm.not_simulated_reason.as_deref().unwrap_or("")
+            );
+        }
+    }
+    let _ = write!(
+        out,
+        "Balance deltas in deg (+ = more understeer); lap d = lap-time change (negative = faster)."
+    );
+    out
+}
