@@ -31,7 +31,11 @@ fn all_causes(kb: &KnowledgeBase) -> Vec<(&str, &Cause)> {
 #[test]
 fn knowledge_base_parses_and_ids_are_unique() {
     let kb = KnowledgeBase::parse(KNOWLEDGE_TOML).expect("knowledge.toml parses");
-    assert!(kb.complaints.len() >= 15, "{} complaints", kb.complaints.len());
+    assert!(
+        kb.complaints.len() >= 15,
+        "{} complaints",
+        kb.complaints.len()
+    );
     let mut ids: Vec<&str> = kb.complaints.iter().map(|c| c.id.as_str()).collect();
     ids.sort();
     let n = ids.len();
@@ -52,7 +56,10 @@ fn knowledge_base_parses_and_ids_are_unique() {
         "complaints = [\"nervous\", \"bump-skating\"]",
         "complaints = [\"no-such-complaint\"]",
     );
-    assert!(KnowledgeBase::parse(&bad_rule).is_err(), "a rule naming an unknown complaint must be rejected");
+    assert!(
+        KnowledgeBase::parse(&bad_rule).is_err(),
+        "a rule naming an unknown complaint must be rejected"
+    );
 }
 
 #[test]
@@ -61,8 +68,16 @@ fn every_complaint_has_a_cause() {
         assert!(!c.causes.is_empty(), "complaint {} has no cause", c.id);
     }
     for r in &knowledge_base().rules {
-        assert!(!r.complaints.is_empty(), "rule `{}` names no complaint", r.text);
-        assert!(r.symptoms.as_deref().is_some_and(|s| !s.is_empty()), "rule `{}` has no symptoms", r.text);
+        assert!(
+            !r.complaints.is_empty(),
+            "rule `{}` names no complaint",
+            r.text
+        );
+        assert!(
+            r.symptoms.as_deref().is_some_and(|s| !s.is_empty()),
+            "rule `{}` has no symptoms",
+            r.text
+        );
     }
 }
 
@@ -73,8 +88,13 @@ fn every_complaint_has_a_cause() {
 #[test]
 fn every_named_parameter_exists_in_the_car_format() {
     let mut bogus = CarSpec::embedded("gt3").unwrap();
-    bogus.set("setup.arb_middle_nm_per_deg", toml::Value::Float(1.0)).unwrap();
-    assert!(bogus.build().is_err(), "an unknown key must fail validation");
+    bogus
+        .set("setup.arb_middle_nm_per_deg", toml::Value::Float(1.0))
+        .unwrap();
+    assert!(
+        bogus.build().is_err(),
+        "an unknown key must fail validation"
+    );
 
     let base = CarSpec::embedded("gt3").unwrap();
     let car = base.build().unwrap();
@@ -87,26 +107,41 @@ fn every_named_parameter_exists_in_the_car_format() {
             let value = match car_value(&car, key) {
                 Some(ParamValue::Number(x)) => toml::Value::Float(x),
                 Some(ParamValue::Word(w)) => toml::Value::String(w),
-                None => panic!("{owner}: `{}` names {key}, which the doctor cannot read from a car", cause.text),
+                None => panic!(
+                    "{owner}: `{}` names {key}, which the doctor cannot read from a car",
+                    cause.text
+                ),
             };
             spec.set(key, value).unwrap();
-            spec.build().unwrap_or_else(|e| panic!("{owner}: {key}: {e}"));
+            spec.build()
+                .unwrap_or_else(|e| panic!("{owner}: {key}: {e}"));
             let documented = SETUP_PARAMS
                 .iter()
                 .chain(OTHER_PARAMS.iter())
                 .any(|p| p.key == *key)
                 || WORD_KEYS.iter().any(|(k, _)| k == key);
-            assert!(documented, "{owner}: {key} is not in SETUP_PARAMS/OTHER_PARAMS");
+            assert!(
+                documented,
+                "{owner}: {key} is not in SETUP_PARAMS/OTHER_PARAMS"
+            );
             // Word keys: every word the cause uses is accepted by the car format.
             if let Some((_, words)) = WORD_KEYS.iter().find(|(k, _)| k == key) {
-                for w in [Some(&cause.too), cause.value.as_ref(), cause.value_large.as_ref()]
-                    .into_iter()
-                    .flatten()
+                for w in [
+                    Some(&cause.too),
+                    cause.value.as_ref(),
+                    cause.value_large.as_ref(),
+                ]
+                .into_iter()
+                .flatten()
                 {
-                    assert!(words.contains(&w.as_str()), "{owner}: {key} = `{w}` is not allowed");
+                    assert!(
+                        words.contains(&w.as_str()),
+                        "{owner}: {key} = `{w}` is not allowed"
+                    );
                     let mut s = base.clone();
                     s.set(key, toml::Value::String(w.clone())).unwrap();
-                    s.build().unwrap_or_else(|e| panic!("{owner}: {key}={w}: {e}"));
+                    s.build()
+                        .unwrap_or_else(|e| panic!("{owner}: {key}={w}: {e}"));
                 }
             }
         }
@@ -130,22 +165,37 @@ fn causes_are_consistent_and_unmodelled_ones_say_why() {
             RemedyDir::Check => assert!(!cause.modelled, "{ctx}: a check cannot be simulated"),
         }
         if cause.modelled {
-            assert!(!cause.parameters.is_empty(), "{ctx}: modelled without a parameter");
+            assert!(
+                !cause.parameters.is_empty(),
+                "{ctx}: modelled without a parameter"
+            );
             for key in &cause.parameters {
                 if let Some(spec) = param_spec(key) {
-                    assert!(spec.modelled, "{ctx}: {key} is not modelled by the simulator");
+                    assert!(
+                        spec.modelled,
+                        "{ctx}: {key} is not modelled by the simulator"
+                    );
                 } else {
                     assert_eq!(key, "powertrain.differential", "{ctx}");
                 }
             }
         } else {
-            let why = cause.why.as_deref().unwrap_or_else(|| panic!("{ctx}: unmodelled without `why`"));
-            assert!(kb.reasons.contains_key(why), "{ctx}: unknown reason `{why}`");
+            let why = cause
+                .why
+                .as_deref()
+                .unwrap_or_else(|| panic!("{ctx}: unmodelled without `why`"));
+            assert!(
+                kb.reasons.contains_key(why),
+                "{ctx}: unknown reason `{why}`"
+            );
         }
         if let Some(w) = &cause.when {
             let key = w.split(['=', '>', '<']).next().unwrap();
             let car = CarSpec::embedded("gt3").unwrap().build().unwrap();
-            assert!(car_value(&car, key).is_some(), "{ctx}: condition on unknown key {key}");
+            assert!(
+                car_value(&car, key).is_some(),
+                "{ctx}: condition on unknown key {key}"
+            );
         }
         // Keys the simulator ignores (toe, castor, dampers) are never "modelled".
         for key in &cause.parameters {
@@ -158,9 +208,20 @@ fn causes_are_consistent_and_unmodelled_ones_say_why() {
     }
     for c in &kb.complaints {
         if c.measure == Measure::None {
-            assert!(c.causes.iter().all(|x| !x.modelled), "{}: measure none but a modelled cause", c.id);
-            let why = c.why.as_deref().unwrap_or_else(|| panic!("{}: measure none needs `why`", c.id));
-            assert!(kb.reasons.contains_key(why), "{}: unknown reason {why}", c.id);
+            assert!(
+                c.causes.iter().all(|x| !x.modelled),
+                "{}: measure none but a modelled cause",
+                c.id
+            );
+            let why = c
+                .why
+                .as_deref()
+                .unwrap_or_else(|| panic!("{}: measure none needs `why`", c.id));
+            assert!(
+                kb.reasons.contains_key(why),
+                "{}: unknown reason {why}",
+                c.id
+            );
         }
     }
 }
@@ -176,7 +237,9 @@ fn step_sizes_are_sensible_and_carry_units() {
             continue;
         }
         for key in &cause.parameters {
-            let st = kb.step(key).unwrap_or_else(|| panic!("{owner}: no step for {key}"));
+            let st = kb
+                .step(key)
+                .unwrap_or_else(|| panic!("{owner}: no step for {key}"));
             let spec = param_spec(key).unwrap();
             assert!(st.step > 0.0 && st.large > st.step, "{key}");
             let ratio = st.large / st.step;
@@ -185,12 +248,20 @@ fn step_sizes_are_sensible_and_carry_units() {
                 assert!(st.step <= 20.0 && st.large <= 50.0, "{key}: {} %", st.large);
             } else {
                 assert_eq!(st.unit, spec.unit, "{key}: step unit");
-                assert!(st.large <= 0.25 * (spec.max - spec.min), "{key}: large step {} too big", st.large);
+                assert!(
+                    st.large <= 0.25 * (spec.max - spec.min),
+                    "{key}: large step {} too big",
+                    st.large
+                );
             }
         }
     }
     for st in &kb.steps {
-        assert!(param_spec(&st.parameter).is_some(), "step for unknown key {}", st.parameter);
+        assert!(
+            param_spec(&st.parameter).is_some(),
+            "step for unknown key {}",
+            st.parameter
+        );
     }
 }
 
@@ -216,20 +287,92 @@ fn has_param(complaint: &str, key: &str, remedy: RemedyDir) -> bool {
 #[test]
 fn the_handling_chart_is_covered() {
     let chart: &[(&str, &[&str])] = &[
-        ("straight-instability", &["rear toe-out", "too little rear or too much front downforce", "front toe-in or toe-out", "broken"]),
+        (
+            "straight-instability",
+            &[
+                "rear toe-out",
+                "too little rear or too much front downforce",
+                "front toe-in or toe-out",
+                "broken",
+            ],
+        ),
         ("power-instability", &["limited-slip", "rear toe-in"]),
-        ("bump-darting", &["toe-in or toe-out", "uneven front castor", "uneven front damper", "front anti-roll bar too stiff"]),
+        (
+            "bump-darting",
+            &[
+                "toe-in or toe-out",
+                "uneven front castor",
+                "uneven front damper",
+                "front anti-roll bar too stiff",
+            ],
+        ),
         ("braking-darts", &["too much front brake bias"]),
-        ("braking-instability", &["too much rear brake bias", "positive rear camber"]),
+        (
+            "braking-instability",
+            &["too much rear brake bias", "positive rear camber"],
+        ),
         ("heavy-unresponsive", &["too much downforce"]),
-        ("slow-to-take-set", &["too little damping", "too little roll stiffness"]),
-        ("nervous", &["too little downforce", "too stiff in ride", "too stiff in roll", "too much damping", "tyre pressures too high"]),
-        ("entry-understeer", &["track too narrow", "front roll stiffness too high", "front roll centre too low", "too little front bump damping", "too little front downforce", "positive camber on the loaded front", "braking too hard and too late"]),
-        ("entry-understeer-fade", &["too much front toe-in", "too little front downforce", "camber gain in roll", "inclined roll axis", "droop travel", "too little front bump damping"]),
+        (
+            "slow-to-take-set",
+            &["too little damping", "too little roll stiffness"],
+        ),
+        (
+            "nervous",
+            &[
+                "too little downforce",
+                "too stiff in ride",
+                "too stiff in roll",
+                "too much damping",
+                "tyre pressures too high",
+            ],
+        ),
+        (
+            "entry-understeer",
+            &[
+                "track too narrow",
+                "front roll stiffness too high",
+                "front roll centre too low",
+                "too little front bump damping",
+                "too little front downforce",
+                "positive camber on the loaded front",
+                "braking too hard and too late",
+            ],
+        ),
+        (
+            "entry-understeer-fade",
+            &[
+                "too much front toe-in",
+                "too little front downforce",
+                "camber gain in roll",
+                "inclined roll axis",
+                "droop travel",
+                "too little front bump damping",
+            ],
+        ),
         ("entry-darts", &["front wheel travel", "ground effect"]),
-        ("exit-understeer-slow", &["front rebound", "throttle response", "locked differential"]),
-        ("entry-oversteer", &["too little rear downforce", "too little rear travel", "broken outside-rear damper or front anti-roll bar"]),
-        ("exit-oversteer", &["worn limited-slip", "too much rear roll stiffness", "too much rear camber", "too little downforce", "too little rear toe-in", "rear share of drive torque"]),
+        (
+            "exit-understeer-slow",
+            &["front rebound", "throttle response", "locked differential"],
+        ),
+        (
+            "entry-oversteer",
+            &[
+                "too little rear downforce",
+                "too little rear travel",
+                "broken outside-rear damper or front anti-roll bar",
+            ],
+        ),
+        (
+            "exit-oversteer",
+            &[
+                "worn limited-slip",
+                "too much rear roll stiffness",
+                "too much rear camber",
+                "too little downforce",
+                "too little rear toe-in",
+                "rear share of drive torque",
+            ],
+        ),
         ("slow-corner-understeer", &["locked differential"]),
     ];
     for (id, needles) in chart {
@@ -242,30 +385,80 @@ fn the_handling_chart_is_covered() {
 /// The cause-to-symptom rules and the vehicle-dynamics rules of the issue.
 #[test]
 fn the_cause_to_symptom_rules_are_covered() {
-    let rules: Vec<String> = knowledge_base().rules.iter().map(|r| r.text.to_lowercase()).collect();
+    let rules: Vec<String> = knowledge_base()
+        .rules
+        .iter()
+        .map(|r| r.text.to_lowercase())
+        .collect();
     let need = [
-        "springs too stiff overall", "springs too soft overall", "front springs too stiff",
-        "front springs too soft", "rear springs too stiff", "rear springs too soft",
-        "anti-roll bars too stiff overall", "front anti-roll bar too stiff", "rear anti-roll bar too stiff",
-        "too much damping overall", "too little damping overall", "too much rebound", "too little rebound",
-        "too much bump", "too little bump",
-        "too much front toe-in", "too much front toe-out", "too much rear toe-in", "too little rear toe-in",
-        "rear toe-out", "too much castor", "too little castor", "uneven castor",
-        "camber too negative", "camber too positive",
-        "tyre pressures too high", "tyre pressures too low",
-        "front share of roll stiffness", "forward weight distribution", "forward aero balance",
-        "rearward brake bias", "locked differential", "rear drive torque share",
+        "springs too stiff overall",
+        "springs too soft overall",
+        "front springs too stiff",
+        "front springs too soft",
+        "rear springs too stiff",
+        "rear springs too soft",
+        "anti-roll bars too stiff overall",
+        "front anti-roll bar too stiff",
+        "rear anti-roll bar too stiff",
+        "too much damping overall",
+        "too little damping overall",
+        "too much rebound",
+        "too little rebound",
+        "too much bump",
+        "too little bump",
+        "too much front toe-in",
+        "too much front toe-out",
+        "too much rear toe-in",
+        "too little rear toe-in",
+        "rear toe-out",
+        "too much castor",
+        "too little castor",
+        "uneven castor",
+        "camber too negative",
+        "camber too positive",
+        "tyre pressures too high",
+        "tyre pressures too low",
+        "front share of roll stiffness",
+        "forward weight distribution",
+        "forward aero balance",
+        "rearward brake bias",
+        "locked differential",
+        "rear drive torque share",
     ];
     for n in need {
         assert!(rules.iter().any(|r| r.contains(n)), "missing rule `{n}`");
     }
     // The vehicle-dynamics directions, as causes of the complaints.
-    assert!(has_param("mid-understeer", "setup.arb_front_nm_per_deg", RemedyDir::Decrease));
-    assert!(has_param("mid-understeer", "mass.front_weight_fraction", RemedyDir::Decrease));
-    assert!(has_param("mid-oversteer", "aero.front_downforce_fraction", RemedyDir::Decrease));
-    assert!(has_param("braking-instability", "setup.brake_bias_front", RemedyDir::Increase));
-    assert!(has_param("slow-corner-understeer", "powertrain.differential", RemedyDir::Set));
-    assert!(has_param("exit-oversteer", "powertrain.torque_split_front", RemedyDir::Increase));
+    assert!(has_param(
+        "mid-understeer",
+        "setup.arb_front_nm_per_deg",
+        RemedyDir::Decrease
+    ));
+    assert!(has_param(
+        "mid-understeer",
+        "mass.front_weight_fraction",
+        RemedyDir::Decrease
+    ));
+    assert!(has_param(
+        "mid-oversteer",
+        "aero.front_downforce_fraction",
+        RemedyDir::Decrease
+    ));
+    assert!(has_param(
+        "braking-instability",
+        "setup.brake_bias_front",
+        RemedyDir::Increase
+    ));
+    assert!(has_param(
+        "slow-corner-understeer",
+        "powertrain.differential",
+        RemedyDir::Set
+    ));
+    assert!(has_param(
+        "exit-oversteer",
+        "powertrain.torque_split_front",
+        RemedyDir::Increase
+    ));
 }
 
 #[test]

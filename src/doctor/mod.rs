@@ -10,14 +10,14 @@
 //!   the phase balance `Lap::balance_deg()` (deg, + = understeer) for
 //!   understeer/oversteer complaints (slow/fast-corner complaints read only
 //!   those corners, straight-line stability reads the fast corners), the
-//!   braking tendency ([`BrakingStats::rear_tendency`]) for braking
-//!   complaints, the lap time for grip complaints;
+//!   braking tendency ([`BrakingStats::rear_tendency`]) together with the
+//!   entry balance for braking complaints, the lap time for grip complaints;
 //! * `improvement` = how much the measure got better (deg, tendency units or
 //!   seconds, positive = better);
-//! * `score = w*improvement - K*dt` with `K = 10` points per second of lap
-//!   time (a tenth of a second costs as much as a degree of balance), `w = 1`
-//!   per degree for balance, `w = 10` per unit of braking tendency (0.1 of
-//!   tendency counts as one degree), and `score = -K*dt` for grip complaints;
+//! * `score = improvement - K*dt` with `K = 10` points per second of lap
+//!   time (a tenth of a second costs as much as a degree of balance; the
+//!   braking measure counts 0.1 of braking tendency as one degree), and
+//!   `score = -K*dt` for grip complaints;
 //! * remedies that help (improvement above [`HELP_EPS`]) come first by score,
 //!   then simulated ones that do not help, then modelled causes that could not
 //!   be tried on this car, then advice the simulator cannot check.
@@ -122,7 +122,7 @@ pub struct Remedy {
     /// This is the second, larger step of its cause.
     pub large_step: bool,
     /// Change of the complaint's measure, positive = the complaint got better
-    /// (deg of balance, braking-tendency units, or seconds for grip).
+    /// (deg of balance, deg-equivalent for braking, or seconds for grip).
     pub improvement: Option<f64>,
     /// Ranking score (see the module documentation).
     pub score: Option<f64>,
@@ -153,10 +153,10 @@ pub struct Diagnosis {
 
 /// Lap-time weight of the score [points per second].
 pub const LAP_TIME_WEIGHT_PER_S: f64 = 10.0;
-/// Points per unit of braking tendency.
+/// Degrees of balance one unit of braking tendency counts as.
 pub const BRAKING_WEIGHT: f64 = 10.0;
-/// Smallest improvement that counts as helping: 1e-3 deg, 1e-3 tendency
-/// units or 1 ms (well above the solver's round-off, below any change a
+/// Smallest improvement that counts as helping: 1e-3 deg (or deg-equivalent
+/// for braking) or 1 ms for grip (well above the solver's round-off, below any change a
 /// driver could feel).
 pub const HELP_EPS: f64 = 1e-3;
 
@@ -434,15 +434,26 @@ pub fn complaint_balance(lap: &Lap, c: &Complaint) -> f64 {
     }
 }
 
-/// The complaint's measure on a lap, oriented so that *larger is worse*
-/// (understeer: balance; oversteer: -balance; braking-rear: rear tendency;
-/// braking-front: -rear tendency; grip: lap time). None for `measure = none`.
+fn entry_balance(lap: &Lap) -> f64 {
+    lap.balance_deg().entry
+}
+
+/// The complaint's measure on a lap, oriented so that *larger is worse*:
+/// understeer: balance; oversteer: -balance; braking-rear:
+/// `BRAKING_WEIGHT * rear_tendency - entry balance` (the rear saturating
+/// first in a straight line, and oversteer while braking into the corner);
+/// braking-front: the negative of that; grip: lap time. None for
+/// `measure = none`.
 pub fn complaint_measure(lap: &Lap, c: &Complaint) -> Option<f64> {
     match c.measure {
         Measure::Understeer => Some(complaint_balance(lap, c)),
         Measure::Oversteer => Some(-complaint_balance(lap, c)),
-        Measure::BrakingRear => Some(BrakingStats::from_lap(lap).rear_tendency()),
-        Measure::BrakingFront => Some(-BrakingStats::from_lap(lap).rear_tendency()),
+        Measure::BrakingRear => {
+            Some(BRAKING_WEIGHT * BrakingStats::from_lap(lap).rear_tendency() - entry_balance(lap))
+        }
+        Measure::BrakingFront => {
+            Some(-BRAKING_WEIGHT * BrakingStats::from_lap(lap).rear_tendency() + entry_balance(lap))
+        }
         Measure::Grip => Some(lap.lap_time_s),
         Measure::None => None,
     }
@@ -467,8 +478,8 @@ pub fn measure_description(c: &Complaint) -> String {
             "{} balance over {corners} [deg, + = understeer]: should go up (less oversteer)",
             c.phase.as_str()
         ),
-        Measure::BrakingRear => "rear-first braking tendency (share rear-first minus front-first, plus mean util_rear - util_front): should go down".to_string(),
-        Measure::BrakingFront => "front-first braking tendency (share front-first minus rear-first, plus mean util_front - util_rear): should go down".to_string(),
+        Measure::BrakingRear => format!("{BRAKING_WEIGHT} x rear-first braking tendency (share of braking-limited stations rear-first minus front-first, plus mean util_rear - util_front) minus the entry balance [deg]: should go down"),
+        Measure::BrakingFront => format!("{BRAKING_WEIGHT} x front-first braking tendency (share front-first minus rear-first, plus mean util_front - util_rear) plus the entry balance [deg]: should go down"),
         Measure::Grip => "lap time [s]: should go down".to_string(),
         Measure::None => "not measurable in the quasi-steady model".to_string(),
     }
@@ -479,9 +490,6 @@ pub fn score(measure: Measure, improvement: f64, lap_time_delta_s: f64) -> f64 {
     let k = LAP_TIME_WEIGHT_PER_S;
     match measure {
         Measure::Grip => -k * lap_time_delta_s,
-        Measure::BrakingRear | Measure::BrakingFront => {
-            BRAKING_WEIGHT * improvement - k * lap_time_delta_s
-        }
         _ => improvement - k * lap_time_delta_s,
     }
 }
