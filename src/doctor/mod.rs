@@ -964,6 +964,11 @@ pub struct Detection {
 /// Share above which a lap "shows" a complaint: most of the relevant
 /// corners or stations.
 pub const DETECT_SHARE: f64 = 0.5;
+/// Fewest corners a corner-count detection needs.
+pub const DETECT_MIN_CORNERS: usize = 2;
+/// Fewest stations a station-count detection needs (one station of 5 m is
+/// no evidence).
+pub const DETECT_MIN_STATIONS: usize = 5;
 
 /// Complaints a simulated lap shows, most pronounced first, with evidence:
 ///
@@ -975,8 +980,13 @@ pub const DETECT_SHARE: f64 = 0.5;
 ///   `entry-understeer`; rear-limited: `entry-oversteer`.
 pub fn detect_details(lap: &Lap) -> Vec<Detection> {
     let mut out = Vec::new();
-    let mut push = |id: &str, share: f64, evidence: String| {
-        if share > DETECT_SHARE {
+    let mut push = |id: &str, hits: usize, total: usize, min: usize, evidence: String| {
+        let share = if total > 0 {
+            hits as f64 / total as f64
+        } else {
+            0.0
+        };
+        if total >= min && share > DETECT_SHARE {
             out.push(Detection {
                 id: id.to_string(),
                 severity: share,
@@ -998,12 +1008,16 @@ pub fn detect_details(lap: &Lap) -> Vec<Detection> {
             .count();
         push(
             "mid-understeer",
-            front as f64 / n as f64,
+            front,
+            n,
+            DETECT_MIN_CORNERS,
             format!("front axle limits the apex of {front} of {n} corners"),
         );
         push(
             "mid-oversteer",
-            rear as f64 / n as f64,
+            rear,
+            n,
+            DETECT_MIN_CORNERS,
             format!("rear axle limits the apex of {rear} of {n} corners"),
         );
     }
@@ -1011,7 +1025,9 @@ pub fn detect_details(lap: &Lap) -> Vec<Detection> {
     if b.stations() > 0 {
         push(
             "braking-instability",
-            b.rear_share(),
+            b.rear_first,
+            b.stations(),
+            DETECT_MIN_STATIONS,
             format!(
                 "the rear saturates first at {} of {} braking-limited stations",
                 b.rear_first,
@@ -1041,7 +1057,9 @@ pub fn detect_details(lap: &Lap) -> Vec<Detection> {
     if t > 0 {
         push(
             "exit-oversteer",
-            h as f64 / t as f64,
+            h,
+            t,
+            DETECT_MIN_STATIONS,
             format!("rear axle limits {h} of {t} exit stations under power"),
         );
     }
@@ -1050,7 +1068,9 @@ pub fn detect_details(lap: &Lap) -> Vec<Detection> {
     if t > 0 {
         push(
             "exit-understeer-slow",
-            h as f64 / t as f64,
+            h,
+            t,
+            DETECT_MIN_STATIONS,
             format!("front axle limits {h} of {t} slow-corner exit stations under power"),
         );
     }
@@ -1060,7 +1080,9 @@ pub fn detect_details(lap: &Lap) -> Vec<Detection> {
     if t > 0 {
         push(
             "entry-understeer",
-            h as f64 / t as f64,
+            h,
+            t,
+            DETECT_MIN_STATIONS,
             format!("front axle limits {h} of {t} entry stations"),
         );
     }
@@ -1070,7 +1092,9 @@ pub fn detect_details(lap: &Lap) -> Vec<Detection> {
     if t > 0 {
         push(
             "entry-oversteer",
-            h as f64 / t as f64,
+            h,
+            t,
+            DETECT_MIN_STATIONS,
             format!("rear axle limits {h} of {t} entry stations"),
         );
     }
