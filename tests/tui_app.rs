@@ -323,7 +323,9 @@ fn applying_a_remedy_changes_the_setup_and_keeps_the_reference() {
             lap_time_delta_s: None,
             balance_delta_deg: None,
             advice: String::new(),
+            ..Default::default()
         }],
+        ..Default::default()
     });
     let reference = a.reference.clone();
     a.update(Event::char('a'));
@@ -356,7 +358,9 @@ fn advice_only_remedies_are_not_applied() {
             lap_time_delta_s: None,
             balance_delta_deg: None,
             advice: "more bump".into(),
+            ..Default::default()
         }],
+        ..Default::default()
     });
     a.update(Event::char('a'));
     assert_eq!(a.spec, spec);

@@ -313,6 +313,7 @@ fn diagnosis() -> (Vec<ComplaintInfo>, Diagnosis) {
                     exit: 0.05,
                 }),
                 advice: "soften the front anti-roll bar".into(),
+                ..Default::default()
             },
             Remedy {
                 parameter: "setup.damper_bump_front_n_s_per_m".into(),
@@ -324,8 +325,10 @@ fn diagnosis() -> (Vec<ComplaintInfo>, Diagnosis) {
                 lap_time_delta_s: None,
                 balance_delta_deg: None,
                 advice: "more front bump damping (transient, not simulated)".into(),
+                ..Default::default()
             },
         ],
+        ..Default::default()
     };
     (complaints, d)
 }

@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 pub const KNOWLEDGE_TOML: &str = include_str!("knowledge.toml");
 
 /// What the simulator reads to judge a complaint.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Measure {
     /// Balance of the phase (deg, + = understeer) should go down.
@@ -24,6 +24,7 @@ pub enum Measure {
     /// Lap time should go down.
     Grip,
     /// Not measurable in the quasi-steady model.
+    #[default]
     None,
 }
 

@@ -34,12 +34,13 @@ use crate::{Error, InputError};
 use serde::{Deserialize, Serialize};
 
 /// Corner phase (or straight) a complaint belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Phase {
     Straight,
     Braking,
     Entry,
+    #[default]
     Mid,
     Exit,
 }
@@ -97,7 +98,7 @@ pub struct ParamChange {
 }
 
 /// One candidate remedy, simulated or given as advice.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Remedy {
     /// Dotted car key, e.g. `setup.arb_front_nm_per_deg` (several joined
     /// with ` + `; empty when the cause has no key in the car format).
@@ -132,7 +133,7 @@ pub struct Remedy {
     pub not_simulated_reason: Option<String>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Diagnosis {
     pub complaint: String,
     pub phase: Phase,
