@@ -251,10 +251,10 @@ direction! {
     #[ignore = "model disagrees: a higher front roll centre adds front geometric load transfer, so entry and mid understeer rise (the steady-state textbook result; the chart relies on roll/camber effects) (run with --ignored for the measured deltas; reported to the lead)"]
     entry_understeer_front_roll_centre: "entry-understeer", "suspension.roll_centre_front_m", "low";
     entry_understeer_aero_balance: "entry-understeer", "aero.front_downforce_fraction", "low";
-    #[ignore = "model disagrees on formula-student: front camber +0.5 -> -0.25 deg lowers mid understeer and lap time but raises the entry balance by 0.005 deg (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on gt3 and formula-student: front camber +0.5 -> -0.25 deg lowers mid understeer and lap time but raises the near-neutral entry balance by about 0.006 deg (run with --ignored for the measured deltas; reported to the lead)"]
     entry_understeer_front_camber: "entry-understeer", "setup.camber_front_deg", "high";
     entry_understeer_front_springs: "entry-understeer", "setup.spring_front_n_per_mm", "high";
-    #[ignore = "model disagrees on roadster: lowering an over-inflated front tyre lowers its cornering stiffness (pressure_stiffness_per_bar), so the front slip angle and entry balance rise although lap time improves (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on gt3 and roadster: lowering an over-inflated front tyre lowers its cornering stiffness (pressure_stiffness_per_bar), so the front slip angle and entry balance rise although lap time improves (run with --ignored for the measured deltas; reported to the lead)"]
     entry_understeer_front_pressure: "entry-understeer", "setup.tyre_pressure_front_bar", "high";
     entry_understeer_weight: "entry-understeer", "mass.front_weight_fraction", "high";
     entry_fade_aero_balance: "entry-understeer-fade", "aero.front_downforce_fraction", "low";
@@ -285,7 +285,7 @@ direction! {
     exit_oversteer_downforce: "exit-oversteer", "aero.downforce_area_m2", "low";
     exit_oversteer_awd_split: "exit-oversteer", "powertrain.torque_split_front", "low";
     exit_oversteer_rear_springs: "exit-oversteer", "setup.spring_rear_n_per_mm", "high";
-    #[ignore = "model disagrees on formula-student: lowering an over-inflated rear tyre lowers its cornering stiffness, exit balance moves toward oversteer while lap time drops 0.8 s (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on gt3 and formula-student: lowering an over-inflated rear tyre lowers its cornering stiffness, so the exit balance moves toward oversteer although lap time drops (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_rear_pressure: "exit-oversteer", "setup.tyre_pressure_rear_bar", "high";
     #[ignore = "model disagrees on roadster: weight forward 0.52 -> 0.55 moves the near-neutral exit balance 0.014 deg toward oversteer (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_weight: "exit-oversteer", "mass.front_weight_fraction", "low";
