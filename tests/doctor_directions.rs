@@ -16,7 +16,7 @@
 use apex::car::{CarSpec, EMBEDDED_CARS};
 use apex::doctor::{
     self, BrakingStats, Cause, Complaint, HELP_EPS, complaint_measure, condition_holds,
-    knowledge_base, remedy_changes,
+    knowledge_base, remedy_changes, same_speed_balance,
 };
 use apex::sim::{SimOptions, simulate};
 use apex::track::Track;
@@ -165,13 +165,27 @@ fn check(complaint: &str, params: &str, too: &str) {
         for ch in &changes {
             s2.set(&ch.key, ch.new.to_toml()).unwrap();
         }
-        let lap = simulate(&s2.build().unwrap(), &track, &opts()).unwrap();
+        let car2 = s2.build().unwrap();
+        let lap = simulate(&car2, &track, &opts()).unwrap();
+        // For the report: the balance change at the baseline lap's own speeds.
+        let ss = match (
+            same_speed_balance(&car, &track, opts().step_m, &base),
+            same_speed_balance(&car2, &track, opts().step_m, &base),
+        ) {
+            (Some(a), Some(b)) => format!(
+                "; at the old speeds entry/mid/exit {:+.3}/{:+.3}/{:+.3} deg",
+                b.entry - a.entry,
+                b.mid - a.mid,
+                b.exit - a.exit
+            ),
+            _ => String::new(),
+        };
         let m0 = complaint_measure(&base, c).unwrap();
         let m1 = complaint_measure(&lap, c).unwrap();
         let improvement = m0 - m1;
         let (b0, b1) = (base.balance_deg(), lap.balance_deg());
         let desc = format!(
-            "{name}: {} -> {}: measure {m0:.4} -> {m1:.4} (improvement {improvement:+.4}); balance entry/mid/exit {:+.3}/{:+.3}/{:+.3} -> {:+.3}/{:+.3}/{:+.3}; lap {:.3} -> {:.3} s",
+            "{name}: {} -> {}: measure {m0:.4} -> {m1:.4} (improvement {improvement:+.4}); balance entry/mid/exit {:+.3}/{:+.3}/{:+.3} -> {:+.3}/{:+.3}/{:+.3}; lap {:.3} -> {:.3} s{ss}",
             changes
                 .iter()
                 .map(|c| format!("{} {:?}", c.key, c.old))
@@ -242,52 +256,52 @@ direction! {
     braking_darts_bias: "braking-darts", "setup.brake_bias_front", "high";
     braking_darts_front_camber: "braking-darts", "setup.camber_front_deg", "low";
     braking_instability_bias: "braking-instability", "setup.brake_bias_front", "low";
-    #[ignore = "model disagrees on roadster: rear camber +0.5 -> -0.25 deg adds rear braking grip, the solver brakes harder into the corner and the entry balance moves toward oversteer (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on roadster: rear camber +0.5 -> -0.25 deg raises the braking measure (the solver brakes harder into the corner); at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     braking_instability_rear_camber: "braking-instability", "setup.camber_rear_deg", "high";
     nervous_downforce: "nervous", "aero.downforce_area_m2", "low";
     nervous_pressures_high: "nervous", "setup.tyre_pressure_front_bar+setup.tyre_pressure_rear_bar", "high";
     nervous_pressures_low: "nervous", "setup.tyre_pressure_front_bar+setup.tyre_pressure_rear_bar", "low";
     entry_understeer_front_bar: "entry-understeer", "setup.arb_front_nm_per_deg", "high";
-    #[ignore = "model disagrees: a higher front roll centre adds front geometric load transfer, so entry and mid understeer rise (the steady-state textbook result; the chart relies on roll/camber effects) (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on every car, also at the baseline speeds: a higher front roll centre adds front geometric load transfer and so understeer (the steady-state textbook result; the chart relies on roll and camber effects) (run with --ignored for the measured deltas; reported to the lead)"]
     entry_understeer_front_roll_centre: "entry-understeer", "suspension.roll_centre_front_m", "low";
     entry_understeer_aero_balance: "entry-understeer", "aero.front_downforce_fraction", "low";
-    #[ignore = "model disagrees on gt3 and formula-student: front camber +0.5 -> -0.25 deg lowers mid understeer and lap time but raises the near-neutral entry balance by about 0.006 deg (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on gt3 and formula-student: front camber +0.5 -> -0.25 deg raises the near-neutral lap entry balance by about 0.006 deg; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     entry_understeer_front_camber: "entry-understeer", "setup.camber_front_deg", "high";
     entry_understeer_front_springs: "entry-understeer", "setup.spring_front_n_per_mm", "high";
-    #[ignore = "model disagrees on gt3 and roadster: lowering an over-inflated front tyre lowers its cornering stiffness (pressure_stiffness_per_bar), so the front slip angle and entry balance rise although lap time improves (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on gt3 and roadster: lowering an over-inflated front tyre raises the lap entry balance although the lap gets faster; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     entry_understeer_front_pressure: "entry-understeer", "setup.tyre_pressure_front_bar", "high";
     entry_understeer_weight: "entry-understeer", "mass.front_weight_fraction", "high";
     entry_fade_aero_balance: "entry-understeer-fade", "aero.front_downforce_fraction", "low";
     #[ignore = "model: on formula-student front camber gain 0.1 -> 0.35 improves the entry balance by only 0.0003 deg, below the 0.001 deg threshold (passes on the other cars) (run with --ignored for the measured deltas; reported to the lead)"]
     entry_fade_camber_gain: "entry-understeer-fade", "suspension.camber_gain_front_deg_per_deg", "low";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg); locked -> lsd/open moves it toward understeer: in the model a locked diff adds mid-corner understeer but exit oversteer (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_understeer_slow_locked_diff: "exit-understeer-slow", "powertrain.differential", "locked";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg); less locking moves it toward understeer (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_understeer_slow_lsd_locking: "exit-understeer-slow", "powertrain.lsd_locking", "high";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg); stiffer rear springs move it toward understeer (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_understeer_slow_rear_springs: "exit-understeer-slow", "setup.spring_rear_n_per_mm", "low";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg); a softer front bar moves it toward understeer (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_understeer_slow_front_bar: "exit-understeer-slow", "setup.arb_front_nm_per_deg", "high";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg); weight rearward gives the rear traction and moves it toward understeer (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; on roadster also at the baseline speeds (rear traction) (run with --ignored for the measured deltas; reported to the lead)"]
     exit_understeer_slow_weight: "exit-understeer-slow", "mass.front_weight_fraction", "high";
-    #[ignore = "model disagrees on gt3: moving the aero balance rearward raises mid understeer but moves the near-neutral entry balance toward oversteer (+0.027 -> -0.053 deg) (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on gt3: moving the aero balance rearward moves the near-neutral lap entry balance toward oversteer (+0.027 -> -0.053 deg); at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     entry_oversteer_aero_balance: "entry-oversteer", "aero.front_downforce_fraction", "high";
     entry_oversteer_rear_bar: "entry-oversteer", "setup.arb_rear_nm_per_deg", "high";
     entry_oversteer_bias: "entry-oversteer", "setup.brake_bias_front", "low";
-    #[ignore = "model disagrees on single-seater: more locking adds mid understeer but more exit oversteer (rear uses more traction) (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on single-seater: more locking gives more lap exit oversteer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_lsd_locking: "exit-oversteer", "powertrain.lsd_locking", "low";
-    #[ignore = "model disagrees on single-seater: open -> lsd gives more exit oversteer (rear uses more traction) (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on single-seater: open -> lsd gives more lap exit oversteer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_open_diff: "exit-oversteer", "powertrain.differential", "open";
-    #[ignore = "model disagrees on roadster: a softer rear bar moves the near-neutral exit balance toward oversteer (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on roadster: a softer rear bar moves the near-neutral lap exit balance toward oversteer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_rear_bar: "exit-oversteer", "setup.arb_rear_nm_per_deg", "high";
     exit_oversteer_rear_camber: "exit-oversteer", "setup.camber_rear_deg", "low";
-    #[ignore = "model disagrees on gt3: +15 % downforce moves the exit balance 0.003 deg toward oversteer while lap time drops 0.26 s (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on gt3: +15 % downforce moves the lap exit balance 0.003 deg toward oversteer while lap time drops 0.26 s; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_downforce: "exit-oversteer", "aero.downforce_area_m2", "low";
     exit_oversteer_awd_split: "exit-oversteer", "powertrain.torque_split_front", "low";
     exit_oversteer_rear_springs: "exit-oversteer", "setup.spring_rear_n_per_mm", "high";
-    #[ignore = "model disagrees on gt3 and formula-student: lowering an over-inflated rear tyre lowers its cornering stiffness, so the exit balance moves toward oversteer although lap time drops (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on gt3 and formula-student: lowering an over-inflated rear tyre moves the lap exit balance toward oversteer although the lap gets faster; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_rear_pressure: "exit-oversteer", "setup.tyre_pressure_rear_bar", "high";
-    #[ignore = "model disagrees on roadster: weight forward 0.52 -> 0.55 moves the near-neutral exit balance 0.014 deg toward oversteer (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on roadster, also at the baseline speeds: weight forward 0.52 -> 0.55 takes rear traction away and moves the exit balance toward oversteer (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_weight: "exit-oversteer", "mass.front_weight_fraction", "low";
     mid_understeer_front_bar: "mid-understeer", "setup.arb_front_nm_per_deg", "high";
     mid_understeer_rear_bar: "mid-understeer", "setup.arb_rear_nm_per_deg", "low";
@@ -296,7 +310,7 @@ direction! {
     mid_understeer_front_springs: "mid-understeer", "setup.spring_front_n_per_mm", "high";
     mid_understeer_rear_springs: "mid-understeer", "setup.spring_rear_n_per_mm", "low";
     mid_understeer_front_camber: "mid-understeer", "setup.camber_front_deg", "high";
-    #[ignore = "model disagrees on roadster: lowering an over-inflated front tyre lowers its cornering stiffness, so the mid balance rises although lap time improves (run with --ignored for the measured deltas; reported to the lead)"]
+    #[ignore = "model disagrees on roadster: lowering an over-inflated front tyre raises the lap mid balance although the lap gets faster; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     mid_understeer_front_pressure_high: "mid-understeer", "setup.tyre_pressure_front_bar", "high";
     mid_understeer_front_pressure_low: "mid-understeer", "setup.tyre_pressure_front_bar", "low";
     mid_understeer_locked_diff: "mid-understeer", "powertrain.differential", "locked";
@@ -514,4 +528,29 @@ fn doctor_json_has_the_documented_fields() {
         .find(|r| r["modelled"] == false)
         .expect("advice entry");
     assert!(unmodelled["advice"].as_str().is_some_and(|s| !s.is_empty()));
+}
+
+/// The same-speed balance of the car that drove a lap is that lap's own
+/// balance (same model, same points), and a stiffer front bar raises the
+/// mid-corner balance at the same speeds (more front load transfer).
+#[test]
+fn same_speed_balance_reproduces_the_lap_and_sees_a_bar_change() {
+    let track = track();
+    for (name, _) in EMBEDDED_CARS {
+        let spec = CarSpec::embedded(name).unwrap();
+        let car = spec.build().unwrap();
+        let lap = simulate(&car, &track, &opts()).unwrap();
+        let own = same_speed_balance(&car, &track, opts().step_m, &lap).unwrap();
+        let b = lap.balance_deg();
+        for (x, y) in [(own.entry, b.entry), (own.mid, b.mid), (own.exit, b.exit)] {
+            assert!((x - y).abs() < 1e-9, "{name}: {own:?} vs {b:?}");
+        }
+        let mut stiff = spec.clone();
+        let bar = car.setup.arb_front_nm_per_deg;
+        stiff
+            .set("setup.arb_front_nm_per_deg", (bar * 1.5 + 100.0).into())
+            .unwrap();
+        let s2 = same_speed_balance(&stiff.build().unwrap(), &track, opts().step_m, &lap).unwrap();
+        assert!(s2.mid > own.mid + 1e-3, "{name}: {own:?} -> {s2:?}");
+    }
 }

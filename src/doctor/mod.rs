@@ -131,6 +131,11 @@ pub struct Remedy {
     pub helps: bool,
     /// Why it was not simulated (unmodelled, not applicable, at a limit).
     pub not_simulated_reason: Option<String>,
+    /// Balance change at the baseline lap's own speeds and accelerations
+    /// ([`same_speed_balance`]): what the change does before the driver
+    /// uses any grip it gains. `balance_delta_deg` is the change of the new
+    /// lap, driven at the new car's limit.
+    pub balance_same_speed_delta_deg: Option<PhaseBalance>,
 }
 
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
@@ -628,6 +633,7 @@ fn advice_remedy(cause: &Cause, reason: String, modelled: bool) -> Remedy {
         score: None,
         helps: false,
         not_simulated_reason: Some(reason),
+        balance_same_speed_delta_deg: None,
     }
 }
 
@@ -801,12 +807,62 @@ fn plan_causes(kb: &KnowledgeBase, c: &Complaint, spec: &CarSpec, car: &Car) -> 
     plans
 }
 
+/// Phase balance [deg, + = understeer] of `car` driven at the speeds,
+/// accelerations and stations of an existing `lap` (simulated at `step_m`
+/// around `track`): at every station the vehicle model is evaluated at the
+/// lap's `(v, ax, ay)` and the axle slip angles taken as the solver does,
+/// then averaged per phase over the lap's corners as `Lap::balance_deg()`.
+/// For the car that drove the lap this is the lap's own balance; for a
+/// changed car it is the balance "at the same speeds", before the driver
+/// uses any grip the change gains. None if the lap does not match the
+/// resampled track.
+pub fn same_speed_balance(
+    car: &Car,
+    track: &Track,
+    step_m: f64,
+    lap: &Lap,
+) -> Option<PhaseBalance> {
+    use crate::vehicle::{Conditions, VehicleModel};
+    let tr = track.resampled(step_m);
+    if tr.stations.len() != lap.samples.len() {
+        return None;
+    }
+    let m = VehicleModel::new(car);
+    let mut sums = [0.0f64; 3];
+    let mut counts = [0usize; 3];
+    for c in &lap.corners {
+        for (p, range) in lap.phase_ranges(c).into_iter().enumerate() {
+            for i in range {
+                let s = &lap.samples[i];
+                let cond = Conditions::at(&tr.stations[i]);
+                let st = m.evaluate(s.v_mps, s.ax_mps2, s.ay_mps2, &cond);
+                let b = m.balance(&st, &cond, s.ay_mps2);
+                sums[p] += b.alpha_f_rad.to_degrees().abs() - b.alpha_r_rad.to_degrees().abs();
+                counts[p] += 1;
+            }
+        }
+    }
+    let avg = |p: usize| {
+        if counts[p] > 0 {
+            sums[p] / counts[p] as f64
+        } else {
+            0.0
+        }
+    };
+    Some(PhaseBalance {
+        entry: avg(0),
+        mid: avg(1),
+        exit: avg(2),
+    })
+}
+
 /// What one simulated lap gives the doctor.
 #[derive(Debug, Clone, Copy)]
 struct Outcome {
     lap_time_s: f64,
     balance: PhaseBalance,
     measure: Option<f64>,
+    same_speed: Option<PhaseBalance>,
 }
 
 fn outcome(lap: &Lap, c: &Complaint) -> Outcome {
@@ -814,6 +870,15 @@ fn outcome(lap: &Lap, c: &Complaint) -> Outcome {
         lap_time_s: lap.lap_time_s,
         balance: lap.balance_deg(),
         measure: complaint_measure(lap, c),
+        same_speed: None,
+    }
+}
+
+fn delta(a: &PhaseBalance, b: &PhaseBalance) -> PhaseBalance {
+    PhaseBalance {
+        entry: a.entry - b.entry,
+        mid: a.mid - b.mid,
+        exit: a.exit - b.exit,
     }
 }
 
@@ -823,11 +888,14 @@ fn simulate_all(
     track: &Track,
     opts: &SimOptions,
     c: &Complaint,
+    base_lap: &Lap,
 ) -> Vec<Result<Outcome, String>> {
     let run = |spec: &CarSpec| -> Result<Outcome, String> {
         let car = spec.build().map_err(|e| e.to_string())?;
         let lap = crate::sim::simulate(&car, track, opts).map_err(|e| e.to_string())?;
-        Ok(outcome(&lap, c))
+        let mut o = outcome(&lap, c);
+        o.same_speed = same_speed_balance(&car, track, opts.step_m, base_lap);
+        Ok(o)
     };
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -885,9 +953,10 @@ pub fn diagnose_with_baseline(
 ) -> Result<Diagnosis, Error> {
     let kb = knowledge_base();
     let base = outcome(base_lap, c);
+    let base_same_speed = same_speed_balance(car, track, opts.step_m, base_lap);
     let mut plans = plan_causes(kb, c, spec, car);
     let specs: Vec<&CarSpec> = plans.iter().filter_map(|p| p.spec.as_ref()).collect();
-    let results = simulate_all(&specs, track, opts, c);
+    let results = simulate_all(&specs, track, opts, c, base_lap);
     let mut it = results.into_iter();
     for p in plans.iter_mut() {
         if p.spec.is_none() {
@@ -901,11 +970,10 @@ pub fn diagnose_with_baseline(
                 let dt = o.lap_time_s - base.lap_time_s;
                 let r = &mut p.remedy;
                 r.lap_time_delta_s = Some(dt);
-                r.balance_delta_deg = Some(PhaseBalance {
-                    entry: o.balance.entry - base.balance.entry,
-                    mid: o.balance.mid - base.balance.mid,
-                    exit: o.balance.exit - base.balance.exit,
-                });
+                r.balance_delta_deg = Some(delta(&o.balance, &base.balance));
+                if let (Some(a), Some(b)) = (o.same_speed, base_same_speed) {
+                    r.balance_same_speed_delta_deg = Some(delta(&a, &b));
+                }
                 if let (Some(m0), Some(m1)) = (base.measure, o.measure) {
                     let imp = m0 - m1;
                     r.improvement = Some(imp);
