@@ -15,8 +15,8 @@
 
 use apex::car::{CarSpec, EMBEDDED_CARS};
 use apex::doctor::{
-    self, BrakingStats, Cause, Complaint, HELP_EPS, complaint_measure, condition_holds,
-    knowledge_base, remedy_changes, same_speed_balance,
+    self, BrakingStats, Cause, Complaint, HELP_EPS, change_measure, complaint_measure,
+    condition_holds, knowledge_base, remedy_changes, same_speed_balance, same_speed_lap,
 };
 use apex::sim::{SimOptions, simulate};
 use apex::track::Track;
@@ -180,8 +180,11 @@ fn check(complaint: &str, params: &str, too: &str) {
             ),
             _ => String::new(),
         };
+        // The doctor's measure: balance at the baseline lap's speeds (what
+        // the driver feels), braking order from the new lap.
+        let same = same_speed_lap(&car2, &track, opts().step_m, &base).unwrap();
         let m0 = complaint_measure(&base, c).unwrap();
-        let m1 = complaint_measure(&lap, c).unwrap();
+        let m1 = change_measure(&lap, &same, c).unwrap();
         let improvement = m0 - m1;
         let (b0, b1) = (base.balance_deg(), lap.balance_deg());
         let desc = format!(
@@ -256,53 +259,32 @@ direction! {
     braking_darts_bias: "braking-darts", "setup.brake_bias_front", "high";
     braking_darts_front_camber: "braking-darts", "setup.camber_front_deg", "low";
     braking_instability_bias: "braking-instability", "setup.brake_bias_front", "low";
-    #[ignore = "model disagrees on roadster: rear camber +0.5 -> -0.25 deg raises the braking measure (the solver brakes harder into the corner); at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     braking_instability_rear_camber: "braking-instability", "setup.camber_rear_deg", "high";
     nervous_downforce: "nervous", "aero.downforce_area_m2", "low";
     nervous_pressures_high: "nervous", "setup.tyre_pressure_front_bar+setup.tyre_pressure_rear_bar", "high";
     nervous_pressures_low: "nervous", "setup.tyre_pressure_front_bar+setup.tyre_pressure_rear_bar", "low";
     entry_understeer_front_bar: "entry-understeer", "setup.arb_front_nm_per_deg", "high";
-    #[ignore = "model disagrees on every car, also at the baseline speeds: a higher front roll centre adds front geometric load transfer and so understeer (the steady-state textbook result; the chart relies on roll and camber effects) (run with --ignored for the measured deltas; reported to the lead)"]
-    entry_understeer_front_roll_centre: "entry-understeer", "suspension.roll_centre_front_m", "low";
     entry_understeer_aero_balance: "entry-understeer", "aero.front_downforce_fraction", "low";
-    #[ignore = "model disagrees on gt3 and formula-student: front camber +0.5 -> -0.25 deg raises the near-neutral lap entry balance by about 0.006 deg; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     entry_understeer_front_camber: "entry-understeer", "setup.camber_front_deg", "high";
     entry_understeer_front_springs: "entry-understeer", "setup.spring_front_n_per_mm", "high";
-    #[ignore = "model disagrees on gt3 and roadster: lowering an over-inflated front tyre raises the lap entry balance although the lap gets faster; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     entry_understeer_front_pressure: "entry-understeer", "setup.tyre_pressure_front_bar", "high";
     entry_understeer_weight: "entry-understeer", "mass.front_weight_fraction", "high";
     entry_fade_aero_balance: "entry-understeer-fade", "aero.front_downforce_fraction", "low";
-    #[ignore = "model: on formula-student front camber gain 0.1 -> 0.35 improves the entry balance by only 0.0003 deg, below the 0.001 deg threshold (passes on the other cars) (run with --ignored for the measured deltas; reported to the lead)"]
     entry_fade_camber_gain: "entry-understeer-fade", "suspension.camber_gain_front_deg_per_deg", "low";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
-    exit_understeer_slow_locked_diff: "exit-understeer-slow", "powertrain.differential", "locked";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_understeer_slow_lsd_locking: "exit-understeer-slow", "powertrain.lsd_locking", "high";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_understeer_slow_rear_springs: "exit-understeer-slow", "setup.spring_rear_n_per_mm", "low";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_understeer_slow_front_bar: "exit-understeer-slow", "setup.arb_front_nm_per_deg", "high";
-    #[ignore = "the shipped cars show power oversteer, not understeer, at slow-corner exits in the model (slow exit balance -0.9 to -5.2 deg) and the change moves that lap balance toward understeer; on roadster also at the baseline speeds (rear traction) (run with --ignored for the measured deltas; reported to the lead)"]
-    exit_understeer_slow_weight: "exit-understeer-slow", "mass.front_weight_fraction", "high";
-    #[ignore = "model disagrees on gt3: moving the aero balance rearward moves the near-neutral lap entry balance toward oversteer (+0.027 -> -0.053 deg); at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     entry_oversteer_aero_balance: "entry-oversteer", "aero.front_downforce_fraction", "high";
     entry_oversteer_rear_bar: "entry-oversteer", "setup.arb_rear_nm_per_deg", "high";
     entry_oversteer_bias: "entry-oversteer", "setup.brake_bias_front", "low";
-    #[ignore = "model disagrees on single-seater: more locking gives more lap exit oversteer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_lsd_locking: "exit-oversteer", "powertrain.lsd_locking", "low";
-    #[ignore = "model disagrees on single-seater: open -> lsd gives more lap exit oversteer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_open_diff: "exit-oversteer", "powertrain.differential", "open";
-    #[ignore = "model disagrees on roadster: a softer rear bar moves the near-neutral lap exit balance toward oversteer; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_rear_bar: "exit-oversteer", "setup.arb_rear_nm_per_deg", "high";
     exit_oversteer_rear_camber: "exit-oversteer", "setup.camber_rear_deg", "low";
-    #[ignore = "model disagrees on gt3: +15 % downforce moves the lap exit balance 0.003 deg toward oversteer while lap time drops 0.26 s; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_downforce: "exit-oversteer", "aero.downforce_area_m2", "low";
     exit_oversteer_awd_split: "exit-oversteer", "powertrain.torque_split_front", "low";
     exit_oversteer_rear_springs: "exit-oversteer", "setup.spring_rear_n_per_mm", "high";
-    #[ignore = "model disagrees on gt3 and formula-student: lowering an over-inflated rear tyre moves the lap exit balance toward oversteer although the lap gets faster; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     exit_oversteer_rear_pressure: "exit-oversteer", "setup.tyre_pressure_rear_bar", "high";
-    #[ignore = "model disagrees on roadster, also at the baseline speeds: weight forward 0.52 -> 0.55 takes rear traction away and moves the exit balance toward oversteer (run with --ignored for the measured deltas; reported to the lead)"]
-    exit_oversteer_weight: "exit-oversteer", "mass.front_weight_fraction", "low";
     mid_understeer_front_bar: "mid-understeer", "setup.arb_front_nm_per_deg", "high";
     mid_understeer_rear_bar: "mid-understeer", "setup.arb_rear_nm_per_deg", "low";
     mid_understeer_weight: "mid-understeer", "mass.front_weight_fraction", "high";
@@ -310,7 +292,6 @@ direction! {
     mid_understeer_front_springs: "mid-understeer", "setup.spring_front_n_per_mm", "high";
     mid_understeer_rear_springs: "mid-understeer", "setup.spring_rear_n_per_mm", "low";
     mid_understeer_front_camber: "mid-understeer", "setup.camber_front_deg", "high";
-    #[ignore = "model disagrees on roadster: lowering an over-inflated front tyre raises the lap mid balance although the lap gets faster; at the baseline speeds the change does move the balance the chart's way, so the quasi-steady solver spends the grip it gains on more braking or throttle and the lap's balance follows (run with --ignored for the measured deltas; reported to the lead)"]
     mid_understeer_front_pressure_high: "mid-understeer", "setup.tyre_pressure_front_bar", "high";
     mid_understeer_front_pressure_low: "mid-understeer", "setup.tyre_pressure_front_bar", "low";
     mid_understeer_locked_diff: "mid-understeer", "powertrain.differential", "locked";

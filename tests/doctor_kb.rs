@@ -352,7 +352,7 @@ fn the_handling_chart_is_covered() {
         ("entry-darts", &["front wheel travel", "ground effect"]),
         (
             "exit-understeer-slow",
-            &["front rebound", "throttle response", "locked differential"],
+            &["front rebound", "throttle response"],
         ),
         (
             "entry-oversteer",

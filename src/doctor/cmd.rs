@@ -262,7 +262,7 @@ pub fn diagnosis_value(d: &Diagnosis) -> Value {
             "simulated": rm.lap_time_delta_s.is_some(),
             "lap_time_delta_s": rm.lap_time_delta_s.map(|x| r(x, 4)),
             "balance_delta_deg": rm.balance_delta_deg.as_ref().map(balance_json),
-            "balance_delta_same_speed_deg": rm.balance_same_speed_delta_deg.as_ref().map(balance_json),
+            "lap_balance_delta_deg": rm.lap_balance_delta_deg.as_ref().map(balance_json),
             "improvement": rm.improvement.map(|x| r(x, 5)),
             "score": rm.score.map(|x| r(x, 4)),
             "helps": rm.helps,
@@ -355,10 +355,10 @@ pub fn diagnosis_text(d: &Diagnosis) -> String {
                 bd.exit,
                 change_text(rm)
             );
-            if let Some(ss) = rm.balance_same_speed_delta_deg {
+            if let Some(ss) = rm.lap_balance_delta_deg {
                 let _ = writeln!(
                     out,
-                    "       at the old speeds: entry {:+.3} mid {:+.3} exit {:+.3} deg",
+                    "       on the new limit lap: entry {:+.3} mid {:+.3} exit {:+.3} deg",
                     ss.entry, ss.mid, ss.exit
                 );
             }

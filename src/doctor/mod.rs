@@ -112,6 +112,9 @@ pub struct Remedy {
     pub unit: String,
     pub modelled: bool,
     pub lap_time_delta_s: Option<f64>,
+    /// Balance change per phase [deg, + = more understeer] at the baseline
+    /// lap's own speeds and accelerations ([`same_speed_lap`]): how the
+    /// changed car feels driven the way the driver drove when complaining.
     pub balance_delta_deg: Option<PhaseBalance>,
     pub advice: String,
     /// The chart's wording of the cause.
@@ -131,11 +134,11 @@ pub struct Remedy {
     pub helps: bool,
     /// Why it was not simulated (unmodelled, not applicable, at a limit).
     pub not_simulated_reason: Option<String>,
-    /// Balance change at the baseline lap's own speeds and accelerations
-    /// ([`same_speed_balance`]): what the change does before the driver
-    /// uses any grip it gains. `balance_delta_deg` is the change of the new
-    /// lap, driven at the new car's limit.
-    pub balance_same_speed_delta_deg: Option<PhaseBalance>,
+    /// Balance change of the new lap, driven at the new car's own limit
+    /// (the solver spends any grip the change gains on more speed, braking
+    /// or throttle, and the balance follows that). `balance_delta_deg` is
+    /// the change at the baseline lap's speeds and accelerations.
+    pub lap_balance_delta_deg: Option<PhaseBalance>,
 }
 
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
@@ -633,7 +636,7 @@ fn advice_remedy(cause: &Cause, reason: String, modelled: bool) -> Remedy {
         score: None,
         helps: false,
         not_simulated_reason: Some(reason),
-        balance_same_speed_delta_deg: None,
+        lap_balance_delta_deg: None,
     }
 }
 
@@ -807,53 +810,84 @@ fn plan_causes(kb: &KnowledgeBase, c: &Complaint, spec: &CarSpec, car: &Car) -> 
     plans
 }
 
-/// Phase balance [deg, + = understeer] of `car` driven at the speeds,
-/// accelerations and stations of an existing `lap` (simulated at `step_m`
-/// around `track`): at every station the vehicle model is evaluated at the
-/// lap's `(v, ax, ay)` and the axle slip angles taken as the solver does,
-/// then averaged per phase over the lap's corners as `Lap::balance_deg()`.
-/// For the car that drove the lap this is the lap's own balance; for a
-/// changed car it is the balance "at the same speeds", before the driver
-/// uses any grip the change gains. None if the lap does not match the
-/// resampled track.
-pub fn same_speed_balance(
-    car: &Car,
-    track: &Track,
-    step_m: f64,
-    lap: &Lap,
-) -> Option<PhaseBalance> {
+/// The baseline lap driven by another car: the same speed, longitudinal
+/// and lateral acceleration at every station, with that car's wheel loads,
+/// slip angles, steer and axle utilisation. This is what a setup change does
+/// to the handling before the driver uses any grip it gains, and so what a
+/// driver's complaint about balance compares. Corners, phases, limits and
+/// times stay the baseline's. For the car that drove the lap it reproduces
+/// the lap. None if the lap does not match the track resampled at `step_m`.
+pub fn same_speed_lap(car: &Car, track: &Track, step_m: f64, lap: &Lap) -> Option<Lap> {
     use crate::vehicle::{Conditions, VehicleModel};
     let tr = track.resampled(step_m);
     if tr.stations.len() != lap.samples.len() {
         return None;
     }
     let m = VehicleModel::new(car);
-    let mut sums = [0.0f64; 3];
-    let mut counts = [0usize; 3];
-    for c in &lap.corners {
-        for (p, range) in lap.phase_ranges(c).into_iter().enumerate() {
-            for i in range {
-                let s = &lap.samples[i];
-                let cond = Conditions::at(&tr.stations[i]);
-                let st = m.evaluate(s.v_mps, s.ax_mps2, s.ay_mps2, &cond);
-                let b = m.balance(&st, &cond, s.ay_mps2);
-                sums[p] += b.alpha_f_rad.to_degrees().abs() - b.alpha_r_rad.to_degrees().abs();
-                counts[p] += 1;
-            }
-        }
+    let mut out = lap.clone();
+    for (s, st) in out.samples.iter_mut().zip(&tr.stations) {
+        let cond = Conditions::at(st);
+        let state = m.evaluate(s.v_mps, s.ax_mps2, s.ay_mps2, &cond);
+        let b = m.balance(&state, &cond, s.ay_mps2);
+        s.alpha_f_deg = b.alpha_f_rad.to_degrees();
+        s.alpha_r_deg = b.alpha_r_rad.to_degrees();
+        s.steer_road_deg = b.steer_rad.to_degrees();
+        s.steer_wheel_deg = s.steer_road_deg * m.steering_ratio;
+        s.load_n = VehicleModel::wheel_loads(&state, s.ay_mps2);
+        s.util_front = state.front.utilisation();
+        s.util_rear = state.rear.utilisation();
     }
-    let avg = |p: usize| {
-        if counts[p] > 0 {
-            sums[p] / counts[p] as f64
-        } else {
-            0.0
+    let corners = std::mem::take(&mut out.corners);
+    out.corners = corners
+        .into_iter()
+        .map(|mut c| {
+            let r = out.phase_ranges(&c);
+            let avg = |r: std::ops::Range<usize>, fb: f64| {
+                if r.is_empty() {
+                    fb
+                } else {
+                    let n = r.len() as f64;
+                    r.map(|i| out.samples[i].balance_deg()).sum::<f64>() / n
+                }
+            };
+            let mid = avg(r[1].clone(), out.samples[c.apex_idx].balance_deg());
+            c.balance_deg = PhaseBalance {
+                entry: avg(r[0].clone(), mid),
+                mid,
+                exit: avg(r[2].clone(), mid),
+            };
+            c
+        })
+        .collect();
+    Some(out)
+}
+
+/// Per-phase balance of [`same_speed_lap`].
+pub fn same_speed_balance(
+    car: &Car,
+    track: &Track,
+    step_m: f64,
+    lap: &Lap,
+) -> Option<PhaseBalance> {
+    same_speed_lap(car, track, step_m, lap).map(|l| l.balance_deg())
+}
+
+/// The complaint's measure for a changed car: balance complaints read the
+/// balance at the baseline's speeds (`same`, from [`same_speed_lap`]);
+/// braking complaints read which axle saturates first from the changed
+/// car's own lap (`lap`) and the entry balance at the baseline's speeds;
+/// grip complaints read the new lap time.
+pub fn change_measure(lap: &Lap, same: &Lap, c: &Complaint) -> Option<f64> {
+    match c.measure {
+        Measure::Understeer | Measure::Oversteer => complaint_measure(same, c),
+        Measure::BrakingRear => {
+            Some(BRAKING_WEIGHT * BrakingStats::from_lap(lap).rear_tendency() - entry_balance(same))
         }
-    };
-    Some(PhaseBalance {
-        entry: avg(0),
-        mid: avg(1),
-        exit: avg(2),
-    })
+        Measure::BrakingFront => Some(
+            -BRAKING_WEIGHT * BrakingStats::from_lap(lap).rear_tendency() + entry_balance(same),
+        ),
+        Measure::Grip | Measure::None => complaint_measure(lap, c),
+    }
 }
 
 /// What one simulated lap gives the doctor.
@@ -894,7 +928,10 @@ fn simulate_all(
         let car = spec.build().map_err(|e| e.to_string())?;
         let lap = crate::sim::simulate(&car, track, opts).map_err(|e| e.to_string())?;
         let mut o = outcome(&lap, c);
-        o.same_speed = same_speed_balance(&car, track, opts.step_m, base_lap);
+        if let Some(same) = same_speed_lap(&car, track, opts.step_m, base_lap) {
+            o.same_speed = Some(same.balance_deg());
+            o.measure = change_measure(&lap, &same, c);
+        }
         Ok(o)
     };
     let threads = std::thread::available_parallelism()
@@ -953,7 +990,8 @@ pub fn diagnose_with_baseline(
 ) -> Result<Diagnosis, Error> {
     let kb = knowledge_base();
     let base = outcome(base_lap, c);
-    let base_same_speed = same_speed_balance(car, track, opts.step_m, base_lap);
+    let base_same_speed = Some(base_lap.balance_deg());
+    let _ = car;
     let mut plans = plan_causes(kb, c, spec, car);
     let specs: Vec<&CarSpec> = plans.iter().filter_map(|p| p.spec.as_ref()).collect();
     let results = simulate_all(&specs, track, opts, c, base_lap);
@@ -970,9 +1008,9 @@ pub fn diagnose_with_baseline(
                 let dt = o.lap_time_s - base.lap_time_s;
                 let r = &mut p.remedy;
                 r.lap_time_delta_s = Some(dt);
-                r.balance_delta_deg = Some(delta(&o.balance, &base.balance));
+                r.lap_balance_delta_deg = Some(delta(&o.balance, &base.balance));
                 if let (Some(a), Some(b)) = (o.same_speed, base_same_speed) {
-                    r.balance_same_speed_delta_deg = Some(delta(&a, &b));
+                    r.balance_delta_deg = Some(delta(&a, &b));
                 }
                 if let (Some(m0), Some(m1)) = (base.measure, o.measure) {
                     let imp = m0 - m1;
