@@ -320,9 +320,14 @@ fn applying_a_remedy_changes_the_setup_and_keeps_the_reference() {
             step: Some(500.0),
             unit: "N·m/deg".into(),
             modelled: true,
-            lap_time_delta_s: None,
+            lap_time_delta_s: Some(-0.1),
             balance_delta_deg: None,
             advice: String::new(),
+            changes: vec![apex::doctor::ParamChange {
+                key: key.into(),
+                old: Some(apex::doctor::ParamValue::Number(old)),
+                new: apex::doctor::ParamValue::Number(new),
+            }],
             ..Default::default()
         }],
         ..Default::default()
@@ -338,6 +343,38 @@ fn applying_a_remedy_changes_the_setup_and_keeps_the_reference() {
         "re-simulated with the change"
     );
     assert!(a.setup_rows[a.setup_sel].changed);
+}
+
+#[test]
+fn a_remedy_that_sets_a_word_applies_through_the_doctor() {
+    // A differential type is a word, not a number: applied as given.
+    let mut a = app();
+    a.open_doctor();
+    a.doctor.set_diagnosis(apex::doctor::Diagnosis {
+        complaint: "test".into(),
+        phase: apex::doctor::Phase::Mid,
+        remedies: vec![apex::doctor::Remedy {
+            parameter: "powertrain.differential".into(),
+            modelled: true,
+            lap_time_delta_s: Some(0.0),
+            changes: vec![apex::doctor::ParamChange {
+                key: "powertrain.differential".into(),
+                old: None,
+                new: apex::doctor::ParamValue::Word("open".into()),
+            }],
+            ..Default::default()
+        }],
+        ..Default::default()
+    });
+    a.update(Event::char('a'));
+    assert_eq!(
+        a.car.powertrain.differential,
+        apex::car::Differential::Open,
+        "{}",
+        a.status
+    );
+    let expect = apex::sim::simulate(&a.spec.build().unwrap(), &a.track, &a.sim_opts).unwrap();
+    assert_eq!(a.lap.lap_time_s, expect.lap_time_s);
 }
 
 #[test]

@@ -950,15 +950,28 @@ impl App {
             self.status = "no remedy selected".into();
             return;
         };
-        let Some(v) = r.new_value.filter(|_| r.modelled) else {
+        if !r.modelled || r.changes.is_empty() || r.lap_time_delta_s.is_none() {
             self.status = format!("{}: advice only, not a simulated change", r.parameter);
             return;
-        };
-        match self.apply_change(&r.parameter, v) {
+        }
+        // Every key the remedy sets (two tyre pressures, a differential
+        // type given as a word, ...).
+        let mut spec = self.spec.clone();
+        if let Err(e) = crate::doctor::apply_remedy(&mut spec, &r) {
+            self.status = format!("cannot apply {}: {e}", r.parameter);
+            return;
+        }
+        match self.resimulate(spec) {
             Ok(()) => {
-                if let Some(i) = SETUP_PARAMS.iter().position(|p| p.key == r.parameter) {
+                if let Some(i) = SETUP_PARAMS.iter().position(|p| p.key == r.changes[0].key) {
                     self.setup_sel = i;
                 }
+                self.status = format!(
+                    "applied {}: lap {:.3} s ({:+.3} s vs reference)",
+                    r.parameter,
+                    self.lap.lap_time_s,
+                    self.lap.lap_time_s - self.reference.lap_time_s
+                );
                 self.doctor.applied = Some(r.parameter.clone());
             }
             Err(e) => self.status = format!("cannot apply {}: {e}", r.parameter),
