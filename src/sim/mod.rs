@@ -167,11 +167,18 @@ impl Table<'_> {
         (ay_road.abs(), Envelope::scale(self.model, v, an, cond.grip))
     }
 
-    /// Longitudinal correction of the table (made on a flat road) for the
-    /// grade: `-g sin(theta) m / m_eff`.
+    /// The tyre-limited road acceleration from a table value `a_table`
+    /// (made on a flat road, resistance included): only the tyre part
+    /// `a_table - coast` scales with the station's grip, and the grade adds
+    /// `-g sin(theta) m / m_eff`. Also returns the drive state and the
+    /// effective mass, so the engine limit needs no second gear search.
     #[inline]
-    fn grade_accel(&self, v: f64, cond: &Conditions) -> f64 {
-        -cond.gravity_along_mps2 * self.model.mass_kg / self.model.effective_mass_kg(v)
+    fn tyre_accel(&self, v: f64, cond: &Conditions, a_table: f64, scale: f64) -> (f64, f64, f64) {
+        let d = self.model.drive(v);
+        let meff = self.model.mass_kg * (1.0 + d.mass_factor);
+        let coast = -self.model.resistance_n(v, &Conditions::flat(0.0)) / meff;
+        let grade = -cond.gravity_along_mps2 * self.model.mass_kg / meff;
+        (coast + (a_table - coast) * scale + grade, d.force_n, meff)
     }
 }
 
@@ -185,6 +192,17 @@ impl LimitSource for Table<'_> {
         };
         if st.curvature_per_m == 0.0 && cond.banking_rad == 0.0 {
             return (self.top, Limit::TopSpeed);
+        }
+        // A flat road of unit grip is the table itself: solve exactly.
+        if cond.banking_rad == 0.0 && cond.grip == 1.0 && cond.gravity_normal_mps2 == crate::G_MPS2
+        {
+            return match self
+                .env
+                .corner_speed_flat(st.curvature_per_m.abs(), self.top)
+            {
+                Some((v, axle)) => (v, axle_limit(axle)),
+                None => (self.top, Limit::TopSpeed),
+            };
         }
         let step = self.env.dv_mps;
         let mut lo = 0.0;
@@ -224,23 +242,15 @@ impl LimitSource for Table<'_> {
     fn accel(&self, v: f64, st: &Station, cond: &Conditions) -> (f64, Limit) {
         let (need, scale) = self.demand(v, st, cond);
         let (a, axle) = self.env.ax_max_tyres(v, need / scale.max(1e-6));
-        let coast =
-            -self.model.resistance_n(v, &Conditions::flat(0.0)) / self.model.effective_mass_kg(v);
-        // The table's accelerations include the flat-road resistance; scale
-        // only the tyre part.
-        let tyre = coast + (a - coast) * scale + self.grade_accel(v, cond);
-        combine_power((tyre, axle), self.model.max_accel_power(v, cond))
+        let (tyre, force, meff) = self.tyre_accel(v, cond, a, scale);
+        let power = (force - self.model.resistance_n(v, cond)) / meff;
+        combine_power((tyre, axle), power)
     }
 
     fn decel(&self, v: f64, st: &Station, cond: &Conditions) -> (f64, Limit) {
         let (need, scale) = self.demand(v, st, cond);
         let (a, axle) = self.env.ax_min_tyres(v, need / scale.max(1e-6));
-        let coast =
-            -self.model.resistance_n(v, &Conditions::flat(0.0)) / self.model.effective_mass_kg(v);
-        (
-            (coast + (a - coast) * scale + self.grade_accel(v, cond)),
-            braking_limit(axle),
-        )
+        (self.tyre_accel(v, cond, a, scale).0, braking_limit(axle))
     }
 }
 

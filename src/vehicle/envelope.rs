@@ -110,6 +110,45 @@ impl Envelope {
     /// Lateral level cell of `ay` at speed index `k`: the levels are at
     /// `ay_max sin(theta_j)`; within a cell the value is interpolated
     /// linearly in `ay` (no trigonometry on the hot path).
+    /// Highest speed at which the table's coasting lateral limit holds a
+    /// path of curvature `kappa` on a flat road of unit grip:
+    /// `ay_max(v) >= v^2 |kappa|`, solved exactly on the piecewise-linear
+    /// table. Scans the grid for the first speed that fails, then solves
+    /// `a0 + s (v - v0) = kappa v^2` in that cell. `None` when every
+    /// tabulated speed up to `v_cap` holds.
+    pub fn corner_speed_flat(&self, kappa_abs: f64, v_cap: f64) -> Option<(f64, Axle)> {
+        if kappa_abs <= 0.0 {
+            return None;
+        }
+        let n = self.ay_max.len();
+        let v_at = |k: usize| self.v_min_mps + k as f64 * self.dv_mps;
+        if self.ay_max[0] < v_at(0) * v_at(0) * kappa_abs {
+            return Some((self.v_min_mps.min(v_cap), self.ay_axle[0]));
+        }
+        for k in 1..n {
+            let v1 = v_at(k);
+            if self.ay_max[k] >= v1 * v1 * kappa_abs {
+                if v1 >= v_cap {
+                    return None;
+                }
+                continue;
+            }
+            let (v0, a0) = (v_at(k - 1), self.ay_max[k - 1]);
+            let slope = (self.ay_max[k] - a0) / self.dv_mps;
+            // kappa v^2 - slope v - (a0 - slope v0) = 0, the larger root.
+            let c = a0 - slope * v0;
+            let disc = (slope * slope + 4.0 * kappa_abs * c).max(0.0);
+            let v = ((slope + disc.sqrt()) / (2.0 * kappa_abs)).clamp(v0, v1);
+            let axle = if v - v0 < 0.5 * self.dv_mps {
+                self.ay_axle[k - 1]
+            } else {
+                self.ay_axle[k]
+            };
+            return if v >= v_cap { None } else { Some((v, axle)) };
+        }
+        None
+    }
+
     #[inline]
     fn level(&self, k: usize, ay: f64) -> (usize, f64) {
         let amax = self.ay_max[k];

@@ -302,53 +302,54 @@ impl AxleCurves {
     }
 
     #[inline]
-    fn sum(&self, alpha: f64) -> f64 {
+    pub fn sum(&self, alpha: f64) -> f64 {
         self.0.iter().flatten().map(|c| c.force(alpha)).sum()
     }
 
     /// Highest lateral force the two tyres give at a common slip angle, and
     /// that slip angle: the maximum of `F_in(alpha) + F_out(alpha)`, which
     /// lies between the two tyres' own peak slip angles (each curve rises up
-    /// to its peak), found by golden-section search.
+    /// to its peak), found by parabolic interpolation.
     pub fn capacity(&self) -> (f64, f64) {
         match self.0 {
             [None, None] => (0.0, 0.0),
             [Some(c), None] | [None, Some(c)] => (c.d, c.peak_rad),
             [Some(c0), Some(c1)] => {
-                let (mut lo, mut hi) = (c0.peak_rad.min(c1.peak_rad), c0.peak_rad.max(c1.peak_rad));
+                let (lo, hi) = (c0.peak_rad.min(c1.peak_rad), c0.peak_rad.max(c1.peak_rad));
                 if hi - lo < 1e-7 {
                     return (self.sum(lo), lo);
                 }
-                const R: f64 = 0.618_033_988_749_894_9;
-                let mut x1 = hi - R * (hi - lo);
-                let mut x2 = lo + R * (hi - lo);
-                let mut f1 = self.sum(x1);
-                let mut f2 = self.sum(x2);
-                // The bracket is narrow and the sum is flat at its top: seven
-                // reductions leave 3 % of it, a force error of order 1e-5.
-                for _ in 0..7 {
-                    if f1 < f2 {
-                        lo = x1;
-                        x1 = x2;
-                        f1 = f2;
-                        x2 = lo + R * (hi - lo);
-                        f2 = self.sum(x2);
-                    } else {
-                        hi = x2;
-                        x2 = x1;
-                        f2 = f1;
-                        x1 = hi - R * (hi - lo);
-                        f1 = self.sum(x1);
+                // The sum is smooth and peaked between the two peak slips:
+                // one step of parabolic interpolation through both ends and
+                // the middle lands on its top (a quadratic model of a
+                // narrow, flat peak: the force error is of order 1e-5).
+                let (x0, x2) = (lo, hi);
+                let x1 = 0.5 * (lo + hi);
+                let (f0, f1, f2) = (self.sum(x0), self.sum(x1), self.sum(x2));
+                let den = (x1 - x0) * (f1 - f2) - (x1 - x2) * (f1 - f0);
+                let mut best = if f1 >= f0 && f1 >= f2 {
+                    (f1, x1)
+                } else if f0 >= f2 {
+                    (f0, x0)
+                } else {
+                    (f2, x2)
+                };
+                if den.abs() > 1e-300 {
+                    let num = (x1 - x0).powi(2) * (f1 - f2) - (x1 - x2).powi(2) * (f1 - f0);
+                    let xv = (x1 - 0.5 * num / den).clamp(x0, x2);
+                    let fv = self.sum(xv);
+                    if fv > best.0 {
+                        best = (fv, xv);
                     }
                 }
-                if f1 > f2 { (f1, x1) } else { (f2, x2) }
+                best
             }
         }
     }
 
     /// Slip angle at which the axle gives `fy` on the rising branch of its
-    /// curve: Newton's method on `F_in + F_out - fy` from the linear estimate
-    /// `fy / sum(C)`, kept inside `[0, alpha_cap]` by bisection. At or above
+    /// curve: Newton's method on `F_in + F_out - fy` from the inverted
+    /// single-tyre curves, kept inside `[0, alpha_cap]` by bisection. At or above
     /// capacity it returns `alpha_cap` (the axle slides at its peak).
     pub fn slip_for_force(&self, fy: f64, cap: (f64, f64)) -> f64 {
         let (fy_cap, alpha_cap) = cap;
@@ -368,16 +369,28 @@ impl AxleCurves {
             }
             (f, d)
         };
-        let slope0 = eval(0.0).1;
         let (mut lo, mut hi) = (0.0, alpha_cap);
-        let mut a = if slope0 > 0.0 {
-            (fy / slope0).min(alpha_cap)
+        // Start where each tyre would give its share of the force in
+        // proportion to its peak, inverting the Magic Formula for E = 0:
+        // alpha_i = tan(asin(F/D)/C)/B, weighted by the peaks.
+        let d_sum: f64 = self.0.iter().flatten().map(|c| c.d).sum();
+        let r = (fy / d_sum).clamp(0.0, 1.0);
+        let guess = self
+            .0
+            .iter()
+            .flatten()
+            .map(|c| c.d * ((r.asin() / c.c).tan() / c.b))
+            .sum::<f64>()
+            / d_sum;
+        let mut a = if guess.is_finite() {
+            guess.clamp(0.0, alpha_cap)
         } else {
             0.5 * alpha_cap
         };
         for _ in 0..40 {
             let (f, d) = eval(a);
-            if f.abs() < 1e-6 * fy.max(1.0) {
+            // 1e-5 of the force: a slip-angle error far below 0.01 deg.
+            if f.abs() < 1e-5 * fy.max(1.0) {
                 break;
             }
             if f > 0.0 {
@@ -725,12 +738,20 @@ impl VehicleModel {
                     self.axle_longitudinal(t, fz, cam, fx_axle, lock, grip);
                 let curves = AxleCurves::new(t, fz, cam, [derate[0] * grip, derate[1] * grip]);
                 let (cap, alpha) = curves.capacity();
-                // A derate scales a curve about the origin, so with equal
-                // derates the pure capacity is the derated one divided by it.
+                // A derate scales a curve about the origin and leaves its
+                // peak slip angle where it is, so with equal derates the pure
+                // capacity is the derated one divided by it; otherwise the
+                // pure curves are summed at the derated peak's slip angle
+                // (the sum is flat there: the error is second order).
                 let pure = if (derate[0] - derate[1]).abs() < 1e-12 && derate[0] > 0.0 {
                     cap / derate[0]
                 } else {
-                    AxleCurves::new(t, fz, cam, [grip, grip]).capacity().0
+                    let p = AxleCurves::new(t, fz, cam, [grip, grip]);
+                    if cap > 0.0 {
+                        p.sum(alpha)
+                    } else {
+                        p.capacity().0
+                    }
                 };
                 AxleState {
                     fz,
