@@ -75,6 +75,17 @@ fn embedded_car_names() -> String {
 /// bounds a computed racing line. `embedded:NAME` (or a bare shipped name
 /// like `club` that is not a file) gives an embedded track.
 pub fn load_track(path: Option<&Path>, car: &Car) -> Result<Track, Error> {
+    load_track_with(path, car, track::CurvatureSource::default())
+}
+
+/// [`load_track`] with the choice of how logged (OpenLAP) data gives
+/// curvature: yaw rate over speed (default) or lateral acceleration over
+/// speed squared.
+pub fn load_track_with(
+    path: Option<&Path>,
+    car: &Car,
+    curvature: track::CurvatureSource,
+) -> Result<Track, Error> {
     let Some(p) = path else {
         return Ok(track::default_track());
     };
@@ -105,7 +116,7 @@ pub fn load_track(path: Option<&Path>, car: &Car) -> Result<Track, Error> {
         p,
         &LoadOptions {
             vehicle_width_m: car.geometry.width_m,
-            ..LoadOptions::default()
+            curvature_source: curvature,
         },
     )
 }
@@ -120,6 +131,7 @@ pub struct SimCommand {
     pub channels: Option<PathBuf>,
     pub force: bool,
     pub exact: bool,
+    pub curvature_from: track::CurvatureSource,
 }
 
 impl Default for SimCommand {
@@ -132,6 +144,7 @@ impl Default for SimCommand {
             channels: None,
             force: false,
             exact: false,
+            curvature_from: track::CurvatureSource::default(),
         }
     }
 }
@@ -167,7 +180,7 @@ fn sim_options(step_m: f64, exact: bool) -> crate::sim::SimOptions {
 pub fn sim(cmd: &SimCommand) -> Result<String, Error> {
     check_step(cmd.step_m)?;
     let (_, car) = load_car(&cmd.car)?;
-    let track = load_track(cmd.track.as_deref(), &car)?;
+    let track = load_track_with(cmd.track.as_deref(), &car, cmd.curvature_from)?;
     let lap = crate::sim::simulate(&car, &track, &sim_options(cmd.step_m, cmd.exact))?;
     if let Some(path) = &cmd.channels {
         fsutil::write_atomic(
@@ -192,6 +205,7 @@ pub struct ScoreCommand {
     pub set: Vec<String>,
     pub step_m: f64,
     pub json: bool,
+    pub curvature_from: track::CurvatureSource,
 }
 
 pub fn score(cmd: &ScoreCommand) -> Result<String, Error> {
@@ -205,7 +219,11 @@ pub fn score(cmd: &ScoreCommand) -> Result<String, Error> {
             set: cmd.set.clone(),
         })?;
         if track.is_none() {
-            track = Some(load_track(cmd.track.as_deref(), &car)?);
+            track = Some(load_track_with(
+                cmd.track.as_deref(),
+                &car,
+                cmd.curvature_from,
+            )?);
         }
         let lap = crate::sim::simulate(
             &car,

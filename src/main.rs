@@ -35,6 +35,32 @@ impl CarOpts {
     }
 }
 
+/// How logged-data (OpenLAP) tracks give curvature.
+#[derive(Clone, Copy, Default, clap::ValueEnum)]
+enum CurvatureFrom {
+    /// yaw rate / speed
+    #[default]
+    YawRate,
+    /// lateral acceleration / speed^2
+    LateralAccel,
+}
+
+#[derive(Args, Clone, Copy, Default)]
+struct LogOpts {
+    /// For logged-data (OpenLAP) tracks: derive curvature from the yaw rate or the lateral acceleration
+    #[arg(long, value_enum, value_name = "FROM", default_value_t = CurvatureFrom::YawRate)]
+    curvature_from: CurvatureFrom,
+}
+
+impl LogOpts {
+    fn source(self) -> apex::track::CurvatureSource {
+        match self.curvature_from {
+            CurvatureFrom::YawRate => apex::track::CurvatureSource::YawRate,
+            CurvatureFrom::LateralAccel => apex::track::CurvatureSource::LateralAccel,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Simulate one lap and print a summary (or JSON)
@@ -44,6 +70,8 @@ enum Command {
         /// Track file (apex TOML, TUM centreline or racing-line CSV, OpenLAP CSV); default: the embedded circuit
         #[arg(long, value_name = "FILE")]
         track: Option<PathBuf>,
+        #[command(flatten)]
+        log: LogOpts,
         /// Station spacing in metres
         #[arg(long, value_name = "M", default_value_t = 5.0)]
         step_m: f64,
@@ -68,6 +96,8 @@ enum Command {
         /// Track file; default: the embedded circuit
         #[arg(long, value_name = "FILE")]
         track: Option<PathBuf>,
+        #[command(flatten)]
+        log: LogOpts,
         /// Setup files to compare (repeat: --setup A.toml --setup B.toml)
         #[arg(long, value_name = "FILE", required = true)]
         setup: Vec<PathBuf>,
@@ -86,6 +116,8 @@ enum Command {
         /// Track file; default: the embedded circuit
         #[arg(long, value_name = "FILE")]
         track: Option<PathBuf>,
+        #[command(flatten)]
+        log: LogOpts,
         /// Render frames to a test backend and print the last one instead of opening the terminal
         #[arg(long)]
         headless: bool,
@@ -134,6 +166,8 @@ enum Command {
         /// Track file; default: the embedded circuit
         #[arg(long, value_name = "FILE")]
         track: Option<PathBuf>,
+        #[command(flatten)]
+        log: LogOpts,
         /// List every complaint with its id and phase
         #[arg(long, conflicts_with_all = ["complaint", "detect"])]
         list: bool,
@@ -158,6 +192,8 @@ enum TrackCommand {
         /// Car file whose width bounds the racing line; default: the embedded car
         #[arg(long, value_name = "FILE")]
         car: Option<PathBuf>,
+        #[command(flatten)]
+        log: LogOpts,
         /// Print one JSON object
         #[arg(long)]
         json: bool,
@@ -175,6 +211,8 @@ enum TrackCommand {
         /// Car file whose width bounds the racing line; default: the embedded car
         #[arg(long, value_name = "FILE")]
         car: Option<PathBuf>,
+        #[command(flatten)]
+        log: LogOpts,
     },
 }
 
@@ -184,16 +222,17 @@ fn run(cli: Cli) -> Result<(), apex::Error> {
             if std::io::stdout().is_terminal() {
                 let out = apex::tui::run(&apex::tui::TuiOptions::default())?;
                 if !out.is_empty() {
-                    println!("{out}");
+                    emit(&out);
                 }
             } else {
-                println!("{}", cli::sim(&cli::SimCommand::default())?);
+                emit(&cli::sim(&cli::SimCommand::default())?);
             }
             Ok(())
         }
         Some(Command::Tui {
             car,
             track,
+            log,
             headless,
             frames,
             size,
@@ -202,18 +241,20 @@ fn run(cli: Cli) -> Result<(), apex::Error> {
             let out = apex::tui::run(&apex::tui::TuiOptions {
                 car: car.to_args(),
                 track,
+                curvature_from: log.source(),
                 headless_frames: headless.then_some(frames),
                 size: apex::tui::parse_size(&size)?,
                 stats,
             })?;
             if !out.is_empty() {
-                println!("{out}");
+                emit(&out);
             }
             Ok(())
         }
         Some(Command::Sim {
             car,
             track,
+            log,
             step_m,
             json,
             channels,
@@ -228,13 +269,15 @@ fn run(cli: Cli) -> Result<(), apex::Error> {
                 channels,
                 force,
                 exact,
+                curvature_from: log.source(),
             })?;
-            println!("{out}");
+            emit(&out);
             Ok(())
         }
         Some(Command::Score {
             car,
             track,
+            log,
             setup,
             set,
             step_m,
@@ -247,8 +290,9 @@ fn run(cli: Cli) -> Result<(), apex::Error> {
                 set,
                 step_m,
                 json,
+                curvature_from: log.source(),
             })?;
-            println!("{out}");
+            emit(&out);
             Ok(())
         }
         Some(Command::Steady {
@@ -265,28 +309,33 @@ fn run(cli: Cli) -> Result<(), apex::Error> {
                 radius_m,
                 json,
             })?;
-            println!("{out}");
+            emit(&out);
             Ok(())
         }
         Some(Command::Track { command }) => {
             let out = match command {
-                TrackCommand::Info { file, car, json } => {
-                    apex::track::cmd::info(&file, car.as_deref(), json)?
-                }
+                TrackCommand::Info {
+                    file,
+                    car,
+                    log,
+                    json,
+                } => apex::track::cmd::info(&file, car.as_deref(), json, log.source())?,
                 TrackCommand::Export {
                     file,
                     out,
                     force,
                     car,
-                } => apex::track::cmd::export(&file, &out, force, car.as_deref())?,
+                    log,
+                } => apex::track::cmd::export(&file, &out, force, car.as_deref(), log.source())?,
             };
-            println!("{out}");
+            emit(&out);
             Ok(())
         }
         Some(Command::Doctor {
             complaint,
             car,
             track,
+            log,
             list,
             detect,
             step_m,
@@ -295,15 +344,30 @@ fn run(cli: Cli) -> Result<(), apex::Error> {
             let out = apex::doctor::cmd::doctor(&apex::doctor::cmd::DoctorCommand {
                 car: car.to_args(),
                 track,
+                curvature_from: log.source(),
                 complaint,
                 list,
                 detect,
                 json,
                 step_m,
             })?;
-            println!("{out}");
+            emit(&out);
             Ok(())
         }
+    }
+}
+
+/// Print a command's output; a closed pipe (`apex sim | head`) ends the
+/// program quietly instead of panicking.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{text}").and_then(|_| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("apex: error: writing the output: {e}");
+        std::process::exit(1);
     }
 }
 

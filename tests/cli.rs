@@ -418,3 +418,57 @@ fn no_panic_on_hostile_overrides() {
         }
     }
 }
+
+#[test]
+fn logged_track_curvature_source_is_the_users_choice() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/openlap-logged/paul-ricard.csv");
+    if !path.exists() {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "{} is missing on CI",
+            path.display()
+        );
+        eprintln!("skipped: {} not found", path.display());
+        return;
+    }
+    let p = path.to_str().unwrap();
+    let yaw = json(&["sim", "--json", "--track", p]);
+    let lat = json(&[
+        "sim",
+        "--json",
+        "--track",
+        p,
+        "--curvature-from",
+        "lateral-accel",
+    ]);
+    let same = json(&[
+        "sim",
+        "--json",
+        "--track",
+        p,
+        "--curvature-from",
+        "yaw-rate",
+    ]);
+    // Same log, two curvature estimates: the same circuit (length within
+    // 0.1 %) with different corner radii, so the lap time differs; the
+    // default is the yaw rate.
+    assert_eq!(yaw["lap_time_s"], same["lap_time_s"]);
+    let (dy, dl) = (
+        yaw["distance_m"].as_f64().unwrap(),
+        lat["distance_m"].as_f64().unwrap(),
+    );
+    assert!((dy - dl).abs() < 1e-3 * dy);
+    let (ty, tl) = (
+        yaw["lap_time_s"].as_f64().unwrap(),
+        lat["lap_time_s"].as_f64().unwrap(),
+    );
+    assert!(
+        (ty - tl).abs() > 0.1 && (ty - tl).abs() < 0.1 * ty,
+        "{ty} vs {tl}"
+    );
+    bad(
+        &["sim", "--track", p, "--curvature-from", "gps"],
+        &["curvature-from"],
+    );
+}

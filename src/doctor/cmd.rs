@@ -4,7 +4,7 @@ use super::{
     Detection, Diagnosis, Remedy, detect_details, diagnose, diagnose_with_baseline, knowledge_base,
     match_complaint, match_scores,
 };
-use crate::cli::{CarArgs, load_car, load_track};
+use crate::cli::{CarArgs, load_car, load_track_with};
 use crate::sim::{PhaseBalance, SimOptions};
 use crate::{Error, InputError};
 use serde_json::{Value, json};
@@ -16,6 +16,8 @@ use std::path::PathBuf;
 pub struct DoctorCommand {
     pub car: CarArgs,
     pub track: Option<PathBuf>,
+    /// How logged (OpenLAP) tracks give curvature.
+    pub curvature_from: crate::track::CurvatureSource,
     /// The complaint text (id or driver's words).
     pub complaint: Option<String>,
     pub list: bool,
@@ -29,6 +31,7 @@ impl Default for DoctorCommand {
         DoctorCommand {
             car: CarArgs::default(),
             track: None,
+            curvature_from: crate::track::CurvatureSource::default(),
             complaint: None,
             list: false,
             detect: false,
@@ -76,7 +79,7 @@ pub fn doctor(cmd: &DoctorCommand) -> Result<String, Error> {
     })?;
     let id = resolve(text)?;
     let (spec, car) = load_car(&cmd.car)?;
-    let track = load_track(cmd.track.as_deref(), &car)?;
+    let track = load_track_with(cmd.track.as_deref(), &car, cmd.curvature_from)?;
     let d = diagnose(&spec, &track, &id, &opts)?;
     Ok(if cmd.json {
         serde_json::to_string_pretty(&diagnosis_value(&d)).expect("json")
@@ -161,7 +164,7 @@ pub fn list(as_json: bool) -> String {
 
 fn detect_cmd(cmd: &DoctorCommand, opts: &SimOptions) -> Result<String, Error> {
     let (spec, car) = load_car(&cmd.car)?;
-    let track = load_track(cmd.track.as_deref(), &car)?;
+    let track = load_track_with(cmd.track.as_deref(), &car, cmd.curvature_from)?;
     let lap = crate::sim::simulate(&car, &track, opts)?;
     let found = detect_details(&lap);
     let kb = knowledge_base();

@@ -1,7 +1,7 @@
 //! `apex track info` and `apex track export`: functions that return the text
 //! to print, so they are testable without a process.
 
-use super::{Track, find_corners, tum::MARGIN_M};
+use super::{CurvatureSource, Track, find_corners, tum::MARGIN_M};
 use crate::Error;
 use crate::cli::{self, CarArgs};
 use std::fmt::Write as _;
@@ -92,18 +92,27 @@ pub fn summarise(t: &Track, vehicle_width_m: f64) -> TrackInfo {
     }
 }
 
-fn load(track: &Path, car: Option<&Path>) -> Result<(Track, f64), Error> {
+fn load(
+    track: &Path,
+    car: Option<&Path>,
+    curvature: CurvatureSource,
+) -> Result<(Track, f64), Error> {
     let (_, car) = cli::load_car(&CarArgs {
         car: car.map(Path::to_path_buf),
         ..CarArgs::default()
     })?;
-    let t = cli::load_track(Some(track), &car)?;
+    let t = cli::load_track_with(Some(track), &car, curvature)?;
     Ok((t, car.geometry.width_m))
 }
 
 /// `apex track info F [--car C] [--json]`.
-pub fn info(track: &Path, car: Option<&Path>, json: bool) -> Result<String, Error> {
-    let (t, width) = load(track, car)?;
+pub fn info(
+    track: &Path,
+    car: Option<&Path>,
+    json: bool,
+    curvature: CurvatureSource,
+) -> Result<String, Error> {
+    let (t, width) = load(track, car, curvature)?;
     let i = summarise(&t, width);
     if json {
         return Ok(serde_json::to_string_pretty(&i).expect("track info serialises"));
@@ -196,8 +205,14 @@ pub fn export_csv(t: &Track) -> String {
 }
 
 /// `apex track export F --out G.csv [--force] [--car C]`.
-pub fn export(track: &Path, out: &Path, force: bool, car: Option<&Path>) -> Result<String, Error> {
-    let (t, _) = load(track, car)?;
+pub fn export(
+    track: &Path,
+    out: &Path,
+    force: bool,
+    car: Option<&Path>,
+    curvature: CurvatureSource,
+) -> Result<String, Error> {
+    let (t, _) = load(track, car, curvature)?;
     let text = export_csv(&t);
     crate::fsutil::write_atomic(out, text.as_bytes(), force)?;
     Ok(format!(

@@ -36,6 +36,8 @@ pub const FRAME: Duration = Duration::from_millis(33);
 pub struct TuiOptions {
     pub car: CarArgs,
     pub track: Option<PathBuf>,
+    /// How logged (OpenLAP) tracks give curvature.
+    pub curvature_from: crate::track::CurvatureSource,
     /// Render this many frames to a test backend and return the last one as
     /// text instead of opening the terminal.
     pub headless_frames: Option<u32>,
@@ -66,7 +68,7 @@ pub fn parse_size(text: &str) -> Result<(u16, u16), crate::InputError> {
 /// Load the car and track of `opts` into an App.
 pub fn load_app(opts: &TuiOptions) -> Result<App, Error> {
     let (spec, car) = crate::cli::load_car(&opts.car)?;
-    let track = crate::cli::load_track(opts.track.as_deref(), &car)?;
+    let track = crate::cli::load_track_with(opts.track.as_deref(), &car, opts.curvature_from)?;
     App::new(spec, track, SimOptions::default())
 }
 
