@@ -46,7 +46,7 @@ fn cars() -> PathBuf {
 
 #[test]
 fn info_json_has_the_documented_keys() {
-    let out = cmd::info(Path::new("club"), None, true).unwrap();
+    let out = cmd::info(Path::new("club"), None, true, Default::default()).unwrap();
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for k in [
         "name",
@@ -64,13 +64,20 @@ fn info_json_has_the_documented_keys() {
     assert!(v["raceline_length_m"].is_null());
     assert_eq!(v["sectors_m"].as_array().unwrap().len(), 2);
     assert!((v["min_radius_m"].as_f64().unwrap() - 15.0).abs() < 0.01);
-    let acc: serde_json::Value =
-        serde_json::from_str(&cmd::info(Path::new("embedded:acceleration"), None, true).unwrap())
-            .unwrap();
+    let acc: serde_json::Value = serde_json::from_str(
+        &cmd::info(
+            Path::new("embedded:acceleration"),
+            None,
+            true,
+            Default::default(),
+        )
+        .unwrap(),
+    )
+    .unwrap();
     assert!(acc["min_radius_m"].is_null(), "a straight has no radius");
     assert_eq!(acc["corners"], 0);
     assert_eq!(acc["start_speed_mps"], 0.0);
-    let text = cmd::info(Path::new("skidpad"), None, false).unwrap();
+    let text = cmd::info(Path::new("skidpad"), None, false, Default::default()).unwrap();
     assert!(
         text.contains("FS skidpad") && text.contains("closed circuit"),
         "{text}"
@@ -82,7 +89,7 @@ fn info_on_a_centreline_reports_the_racing_line_and_width_use_for_the_car() {
     let dir = tmp("info");
     let f = write_stadium(&dir);
     let run = |car: &str| {
-        let out = cmd::info(&f, Some(&cars().join(car)), true).unwrap();
+        let out = cmd::info(&f, Some(&cars().join(car)), true, Default::default()).unwrap();
         serde_json::from_str::<serde_json::Value>(&out).unwrap()
     };
     let gt3 = run("gt3.toml");
@@ -126,7 +133,7 @@ fn info_on_a_centreline_reports_the_racing_line_and_width_use_for_the_car() {
 fn export_writes_the_driven_line_atomically_and_refuses_to_overwrite() {
     let dir = tmp("export");
     let out = dir.join("club.csv");
-    let msg = cmd::export(Path::new("club"), &out, false, None).unwrap();
+    let msg = cmd::export(Path::new("club"), &out, false, None, Default::default()).unwrap();
     assert!(msg.contains("club.csv"), "{msg}");
     let text = std::fs::read_to_string(&out).unwrap();
     let mut lines = text.lines();
@@ -142,10 +149,10 @@ fn export_writes_the_driven_line_atomically_and_refuses_to_overwrite() {
     assert_eq!(rows[mid][2], t.stations[mid].width_right_m);
     // Without --force an existing file is left alone.
     std::fs::write(&out, "keep me").unwrap();
-    let e = cmd::export(Path::new("club"), &out, false, None).unwrap_err();
+    let e = cmd::export(Path::new("club"), &out, false, None, Default::default()).unwrap_err();
     assert!(matches!(e, apex::Error::Exists { .. }), "{e}");
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
-    cmd::export(Path::new("club"), &out, true, None).unwrap();
+    cmd::export(Path::new("club"), &out, true, None, Default::default()).unwrap();
     assert!(
         std::fs::read_to_string(&out)
             .unwrap()
@@ -188,7 +195,7 @@ fn an_exported_line_reimports_with_its_shape() {
         track::find_corners(&t.stations).len()
     );
     let out = dir.join("again.csv");
-    cmd::export(&f, &out, false, None).unwrap();
+    cmd::export(&f, &out, false, None, Default::default()).unwrap();
     assert!(
         std::fs::read_to_string(&out)
             .unwrap()
