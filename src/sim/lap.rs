@@ -140,8 +140,7 @@ pub struct Lap {
     pub solve_time_ms: f64,
 }
 
-/// Curvature above which a station belongs to a corner [1/m] (radius below 250 m).
-pub const CORNER_CURVATURE_PER_M: f64 = 1.0 / 250.0;
+pub use crate::track::CORNER_CURVATURE_PER_M;
 
 impl Lap {
     pub fn top_speed_mps(&self) -> f64 {
@@ -241,8 +240,9 @@ impl Lap {
     /// limit and balance. Called by the solver (and by importers of recorded
     /// laps) once the samples are complete.
     ///
-    /// A corner is a run of stations with `|kappa| > 1/250 m` of one sign;
-    /// runs closer than 20 m merge. The apex is the slowest station; the
+    /// A corner is a run of stations with `|kappa| > 1/250 m` of one sign
+    /// ([`crate::track::find_corner_runs`]: runs closer than 20 m merge,
+    /// kinks under 10 m or 10 degrees are dropped). The apex is the slowest station; the
     /// mid phase is the part around the apex within 1 % of the minimum speed
     /// or within 10 % of the corner length each side, whichever is longer,
     /// but never the first or last 20 % of the corner; entry before, exit
@@ -253,54 +253,12 @@ impl Lap {
         if n < 3 {
             return;
         }
-        let sign = |k: f64| {
-            if k > CORNER_CURVATURE_PER_M {
-                1
-            } else if k < -CORNER_CURVATURE_PER_M {
-                -1
-            } else {
-                0
-            }
-        };
-        let mut runs: Vec<(usize, usize, i32)> = Vec::new();
-        let mut i = 0;
-        while i < n {
-            let sg = sign(self.samples[i].curvature_per_m);
-            if sg == 0 {
-                i += 1;
-                continue;
-            }
-            let start = i;
-            while i + 1 < n && sign(self.samples[i + 1].curvature_per_m) == sg {
-                i += 1;
-            }
-            runs.push((start, i, sg));
-            i += 1;
-        }
-        // Merge runs of the same direction separated by less than 20 m.
-        let mut merged: Vec<(usize, usize, i32)> = Vec::new();
-        for r in runs {
-            if let Some(last) = merged.last_mut()
-                && last.2 == r.2
-                && self.samples[r.0].s_m - self.samples[last.1].s_m < 20.0
-            {
-                last.1 = r.1;
-                continue;
-            }
-            merged.push(r);
-        }
-        // Drop tiny kinks (less than 10 m long or turning less than 10 degrees).
-        merged.retain(|&(a, b, _)| {
-            let len = self.samples[b].s_m - self.samples[a].s_m;
-            let turn: f64 = self.samples[a..=b]
-                .windows(2)
-                .map(|w| {
-                    0.5 * (w[0].curvature_per_m + w[1].curvature_per_m) * (w[1].s_m - w[0].s_m)
-                })
-                .sum::<f64>()
-                .abs();
-            len >= 10.0 && turn.to_degrees() >= 10.0
-        });
+        let s: Vec<f64> = self.samples.iter().map(|p| p.s_m).collect();
+        let k: Vec<f64> = self.samples.iter().map(|p| p.curvature_per_m).collect();
+        let merged: Vec<(usize, usize, i32)> = crate::track::find_corner_runs(&s, &k)
+            .into_iter()
+            .map(|r| (r.start_idx, r.end_idx, r.sign))
+            .collect();
         for (number, (a, b, sg)) in merged.into_iter().enumerate() {
             let apex = (a..=b)
                 .min_by(|&x, &y| {

@@ -1,11 +1,13 @@
-//! Corners from curvature alone, by the same rule as
-//! [`crate::sim::Lap::detect_corners`]: a corner is a run of stations with
+//! Corners from curvature alone; [`crate::sim::Lap::detect_corners`] uses
+//! the same runs and adds speeds and phases. A corner is a run of stations with
 //! `|kappa| > CORNER_CURVATURE_PER_M` (radius below 250 m) of one sign; runs
 //! of the same direction closer than 20 m merge; runs shorter than 10 m or
 //! turning less than 10 degrees are dropped.
 
 use super::Station;
-use crate::sim::lap::CORNER_CURVATURE_PER_M;
+
+/// Curvature above which a station belongs to a corner [1/m] (radius below 250 m).
+pub const CORNER_CURVATURE_PER_M: f64 = 1.0 / 250.0;
 
 /// A corner as a station index range.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -14,7 +14,7 @@ pub mod openlap;
 pub mod segments;
 pub mod tum;
 
-pub use corners::{CornerRun, find_corners};
+pub use corners::{CORNER_CURVATURE_PER_M, CornerRun, find_corner_runs, find_corners};
 
 use crate::InputError;
 use serde::Serialize;
