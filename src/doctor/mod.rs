@@ -991,7 +991,6 @@ pub fn diagnose_with_baseline(
     let kb = knowledge_base();
     let base = outcome(base_lap, c);
     let base_same_speed = Some(base_lap.balance_deg());
-    let _ = car;
     let mut plans = plan_causes(kb, c, spec, car);
     let specs: Vec<&CarSpec> = plans.iter().filter_map(|p| p.spec.as_ref()).collect();
     let results = simulate_all(&specs, track, opts, c, base_lap);
