@@ -372,11 +372,27 @@ fn bad_input_is_exit_2_with_file_key_and_range() {
     );
     bad(
         &["sim", "--setup", &setup],
-        &["setup.arb_front_nm_per_deg", "[0.0, 20000.0]"],
+        &[
+            "setup.toml: key `setup.arb_front_nm_per_deg`",
+            "[0.0, 20000.0]",
+        ],
     );
+    // Errors in a setup file or an override name that source, not the car.
     bad(
         &["sim", "--set", "setup.brake_bias_front=0.99"],
-        &["setup.brake_bias_front", "[0.3, 0.85]"],
+        &["--set: key `setup.brake_bias_front`", "[0.3, 0.85]"],
+    );
+    bad(
+        &["sim", "--set", "setup.wing_deg=3"],
+        &["--set: key `setup.wing_deg`", "unknown"],
+    );
+    bad(
+        &[
+            "sim",
+            "--set",
+            "tyre.front.cornering_stiffness_per_rad=[30.0, -0.1]",
+        ],
+        &["tyre.front.cornering_stiffness_per_rad", "c1 must be >"],
     );
     bad(&["sim", "--set", "nonsense"], &["section.key=value"]);
     bad(&["sim", "--step-m", "0"], &["--step-m"]);

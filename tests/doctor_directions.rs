@@ -435,9 +435,12 @@ fn detect_reads_braking_instability_from_the_lap() {
     );
 }
 
-/// `--detect` reads cornering balance: moving the weight far forward makes
-/// the front limit most apexes (mid-corner understeer), far rearward with a
-/// stiff rear the rear (mid-corner oversteer).
+/// `--detect` reads cornering balance: moving the weight far forward with a
+/// front-biased roll stiffness makes the front limit most apexes (mid-corner
+/// understeer), far rearward with a stiff rear the rear (mid-corner
+/// oversteer). (Weight forward alone is not enough with the GT3's stiff rear
+/// bar: the light inside rear wheel lifts in the hairpin and the rear axle
+/// saturates first.)
 #[test]
 fn detect_reads_cornering_balance_from_the_lap() {
     let track = track();
@@ -448,7 +451,11 @@ fn detect_reads_cornering_balance_from_the_lap() {
         }
         simulate(&spec.build().unwrap(), &track, &opts()).unwrap()
     };
-    let nose_heavy = doctor::detect(&lap_with(&["mass.front_weight_fraction=0.6"]));
+    let nose_heavy = doctor::detect(&lap_with(&[
+        "mass.front_weight_fraction=0.6",
+        "setup.arb_front_nm_per_deg=1500",
+        "setup.arb_rear_nm_per_deg=300",
+    ]));
     assert!(
         nose_heavy.contains(&"mid-understeer".to_string()),
         "{nose_heavy:?}"

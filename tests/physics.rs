@@ -137,8 +137,6 @@ fn skidpad_with_downforce_matches_closed_form() {
 #[test]
 fn braking_distance_is_v2_over_2_mu_g() {
     // Ideal brake distribution: the whole car decelerates at mu_x g.
-    let mut sets = IDEAL.to_vec();
-    sets.push("setup.brake_bias_front=0.58"); // overwritten below by removal
     let mut spec = CarSpec::default_car();
     for s in IDEAL {
         spec.set_assignment(s).unwrap();
@@ -311,7 +309,27 @@ fn longitudinal_and_lateral_transfer_formulas() {
         (f[1] - f[0]) / 2.0
     );
     assert!(((r[1] - r[0]) / 2.0 - dwr).abs() < 1e-6);
-    // Total lateral transfer equals m ay h / t for equal tracks (moment balance).
+    // Independent of the split: the two axles' transfers carry the whole
+    // overturning moment, dW_f t_f + dW_r t_r = m ay h (moment balance about
+    // the ground), for any roll stiffness and roll-centre heights.
+    for sets in [
+        &["setup.arb_front_nm_per_deg=3000"][..],
+        &[
+            "suspension.roll_centre_rear_m=0.2",
+            "setup.spring_rear_n_per_mm=400",
+        ][..],
+    ] {
+        let car = car_with(sets);
+        let model = VehicleModel::new(&car);
+        let (f, r, _) = model.loads(30.0, 0.0, ay, G_MPS2);
+        let moment = (f[1] - f[0]) / 2.0 * car.geometry.track_front_m
+            + (r[1] - r[0]) / 2.0 * car.geometry.track_rear_m;
+        let expect = car.mass.total_kg * ay * car.mass.cg_height_m;
+        assert!(
+            (moment - expect).abs() < 1e-6 * expect,
+            "{sets:?}: {moment} vs {expect}"
+        );
+    }
 }
 
 #[test]
@@ -590,4 +608,64 @@ fn open_course_starts_from_rest() {
     );
     // Speeds increase monotonically on a straight from rest.
     assert!(lap.samples.windows(2).all(|w| w[1].v_mps >= w[0].v_mps));
+}
+
+#[test]
+fn the_active_limit_is_the_more_utilised_axle() {
+    // The limit label and the utilisation channels come from the same
+    // state, in both solver modes (the apex stations where the car is
+    // already on the throttle are labelled by the cornering limit, so allow
+    // a few).
+    let car = car_with(&[]);
+    for mode in [SolveMode::Envelope, SolveMode::Exact] {
+        let lap = simulate(
+            &car,
+            &apex::track::default_track(),
+            &SimOptions { step_m: 5.0, mode },
+        )
+        .unwrap();
+        let labelled: Vec<_> = lap
+            .samples
+            .iter()
+            .filter(|s| {
+                matches!(
+                    s.limit,
+                    Limit::Front | Limit::Rear | Limit::BrakingFront | Limit::BrakingRear
+                )
+            })
+            .collect();
+        let wrong = labelled
+            .iter()
+            .filter(|s| {
+                (s.util_front >= s.util_rear)
+                    != matches!(s.limit, Limit::Front | Limit::BrakingFront)
+            })
+            .count();
+        assert!(
+            labelled.len() * 4 > lap.samples.len(),
+            "{mode:?}: a quarter of the stations are tyre-limited"
+        );
+        assert!(
+            wrong * 100 <= 2 * labelled.len(),
+            "{mode:?}: {wrong} of {} labels name the less utilised axle",
+            labelled.len()
+        );
+        // Tyre-limited stations are at their limit: the labelled axle is near 1.
+        let near = labelled
+            .iter()
+            .filter(|s| {
+                let u = if matches!(s.limit, Limit::Front | Limit::BrakingFront) {
+                    s.util_front
+                } else {
+                    s.util_rear
+                };
+                (u - 1.0).abs() < 0.03
+            })
+            .count();
+        assert!(
+            near * 10 >= 9 * labelled.len(),
+            "{mode:?}: only {near} of {} labelled axles at their limit",
+            labelled.len()
+        );
+    }
 }

@@ -377,6 +377,9 @@ pub struct CarSpec {
     /// The car file (path or `embedded:NAME`), named in error messages.
     pub file: String,
     pub doc: toml::Table,
+    /// Where each overridden key came from (a setup file or `--set`), so an
+    /// error in it names that source rather than the car file.
+    pub origins: std::collections::BTreeMap<String, String>,
 }
 
 fn parse_toml(file: &str, text: &str) -> Result<toml::Table, InputError> {
@@ -410,6 +413,7 @@ impl CarSpec {
         Ok(CarSpec {
             file: file.to_string(),
             doc: parse_toml(file, text)?,
+            origins: Default::default(),
         })
     }
 
@@ -440,7 +444,9 @@ impl CarSpec {
                 "a setup file needs a [setup] table",
             ));
         }
-        merge(&mut self.doc, &overrides, file, "")
+        merge(&mut self.doc, &overrides, file, "")?;
+        record_origins(&overrides, "", file, &mut self.origins);
+        Ok(())
     }
 
     /// Set one dotted key (`setup.arb_front_nm_per_deg`) to a value.
@@ -470,6 +476,7 @@ impl CarSpec {
             };
         }
         cur.insert(parts[parts.len() - 1].to_string(), value);
+        self.origins.insert(key.to_string(), "--set".to_string());
         Ok(())
     }
 
@@ -504,9 +511,53 @@ impl CarSpec {
         toml::to_string(&out).unwrap_or_default()
     }
 
-    /// Validate into a [`Car`].
+    /// Validate into a [`Car`]. An error in a key that a setup file or
+    /// `--set` supplied names that source.
     pub fn build(&self) -> Result<Car, InputError> {
-        Car::from_table(&self.file, &self.doc)
+        Car::from_table(&self.file, &self.doc).map_err(|mut e| {
+            if let Some(origin) = e
+                .place
+                .strip_prefix("key `")
+                .and_then(|k| k.strip_suffix('`'))
+                .and_then(|k| self.origin_of(k))
+            {
+                e.file = origin.to_string();
+            }
+            e
+        })
+    }
+
+    /// The setup file or `--set` that supplied `key` (or a table or array
+    /// containing it), if any.
+    fn origin_of(&self, key: &str) -> Option<&str> {
+        let mut k = key.split('[').next().unwrap_or(key);
+        loop {
+            if let Some(o) = self.origins.get(k) {
+                return Some(o);
+            }
+            k = &k[..k.rfind('.')?];
+        }
+    }
+}
+
+fn record_origins(
+    t: &toml::Table,
+    prefix: &str,
+    file: &str,
+    out: &mut std::collections::BTreeMap<String, String>,
+) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(sub) => record_origins(sub, &key, file, out),
+            _ => {
+                out.insert(key, file.to_string());
+            }
+        }
     }
 }
 
@@ -608,6 +659,29 @@ fn tyre_params(r: &Reader, axle: &str) -> Result<TyreParams, InputError> {
             Range::closed(-2.0, 2.0),
         )?,
     };
+    // A stiffness C(Fz) = c0 Fz + c1 Fz^2 must stay positive over the loads
+    // a tyre sees (up to three times its nominal load), or the force curve
+    // turns over.
+    let fz_top = 3.0 * t.nominal_load_n;
+    for (name, c) in [
+        ("cornering_stiffness_per_rad", t.cornering_stiffness_per_rad),
+        ("slip_stiffness", t.slip_stiffness),
+    ] {
+        let slope = c[0] + c[1] * fz_top;
+        if slope <= 0.0 {
+            let keys = k(name);
+            let key = if r.has(&keys[0]) { &keys[0] } else { &keys[1] };
+            return Err(r.err(
+                key,
+                format!(
+                    "[{}, {}] gives C(Fz) = c0 Fz + c1 Fz^2 <= 0 below 3 x nominal_load_n = {fz_top:.0} N; c1 must be > {:.3e}",
+                    c[0],
+                    c[1],
+                    -c[0] / fz_top
+                ),
+            ));
+        }
+    }
     Ok(t)
 }
 

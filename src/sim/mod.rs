@@ -460,14 +460,44 @@ impl Simulator {
             let at_corner_limit = v[i] >= vlim[i] * (1.0 - 1e-6) && corner[i].1 != Limit::TopSpeed;
             let braking = vb[i] < vf[i] - 1e-6
                 || (ax < 0.0 && !at_corner_limit && v[i] >= vb[i] - 1e-9 && vb[i] < vlim[i]);
-            let limit = if at_corner_limit {
-                corner[i].1
-            } else if braking {
-                src.decel(v[i], &st[i], cond).1
-            } else {
-                src.accel(v[i], &st[i], cond).1
-            };
             let state = m.evaluate(v[i], ax, ay, cond);
+            // Which axle is at its limit is read from the model's own state
+            // (the more utilised axle), so the label agrees with the
+            // channels in both solver modes; the source says whether the
+            // tyres, the engine or the top speed bound the speed here. A
+            // cornering-limited station where the car already picks up
+            // throttle (the apex) is read without that acceleration: the
+            // cornering limit, not the traction that follows, set its speed.
+            let front_first = state.front.utilisation() >= state.rear.utilisation();
+            let limit = if at_corner_limit {
+                let c = if ax > 0.0 {
+                    m.evaluate(v[i], 0.0, ay, cond)
+                } else {
+                    state
+                };
+                if c.front.utilisation() >= c.rear.utilisation() {
+                    Limit::Front
+                } else {
+                    Limit::Rear
+                }
+            } else if braking {
+                if front_first {
+                    Limit::BrakingFront
+                } else {
+                    Limit::BrakingRear
+                }
+            } else {
+                match src.accel(v[i], &st[i], cond).1 {
+                    Limit::Front | Limit::Rear => {
+                        if front_first {
+                            Limit::Front
+                        } else {
+                            Limit::Rear
+                        }
+                    }
+                    other => other,
+                }
+            };
             let bal = m.balance(&state, cond, ay);
             let drive = m.drive(v[i]);
             let need = state.fx_total_n;

@@ -114,21 +114,35 @@ impl AxleState {
         self.longitudinal_ok && self.fy_demand <= self.fy_capacity
     }
 
-    /// Friction-ellipse utilisation of the axle:
-    /// `((Fx/Fx_max)^2 + (Fy/Fy_max)^2)^(1/2)` on axle totals (1 = at the limit).
+    /// Friction-ellipse utilisation of the axle, 1 exactly at its limit:
+    /// the larger of the tyres' longitudinal use `|Fx_i|/Fx_max,i` and the
+    /// lateral demand over the lateral capacity the friction ellipse leaves
+    /// (`Fy / Fy_cap(Fx)`). It is below 1 exactly when the axle is feasible,
+    /// so it agrees with the limit the solver reports.
     pub fn utilisation(&self) -> f64 {
-        let fxm = self.fx_max[0] + self.fx_max[1];
-        let ux = if fxm > 0.0 {
-            (self.fx[0] + self.fx[1]).abs() / fxm
+        let ux = (0..2)
+            .map(|i| {
+                if self.fx_max[i] > 0.0 {
+                    self.fx[i].abs() / self.fx_max[i]
+                } else if self.fx[i].abs() > 1e-6 {
+                    2.0
+                } else {
+                    0.0
+                }
+            })
+            .fold(0.0, f64::max);
+        let uy = if self.fy_capacity > 0.0 {
+            self.fy_demand / self.fy_capacity
+        } else if self.fy_demand > 0.0 {
+            1.0 + if self.fy_capacity_pure > 0.0 {
+                self.fy_demand / self.fy_capacity_pure
+            } else {
+                1.0
+            }
         } else {
             0.0
         };
-        let uy = if self.fy_capacity_pure > 0.0 {
-            self.fy_demand / self.fy_capacity_pure
-        } else {
-            1.0
-        };
-        (ux * ux + uy * uy).sqrt()
+        ux.max(uy)
     }
 
     /// Distance to the axle's limit as a force [N]: `Fy_cap - Fy` when the
