@@ -11,11 +11,11 @@ pub fn read_text(path: &Path) -> Result<String, Error> {
 }
 
 /// Write `bytes` to `path` atomically: the data goes to a temporary file in
-/// the same directory which is then renamed over the target, so a reader (or
-/// a crash) never sees a half-written file. An existing file is only replaced
-/// when `force` is true.
+/// the same directory which is then linked (or, with `force`, renamed) into
+/// place, so a reader (or a crash) never sees a half-written file. An
+/// existing file is only replaced when `force` is true.
 pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<(), Error> {
-    if path.exists() && !force {
+    if !force && (path.exists() || path.symlink_metadata().is_ok()) {
         return Err(Error::Exists {
             path: path.display().to_string(),
         });
@@ -33,13 +33,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<(), Error>
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
-        if !force && path.exists() {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::AlreadyExists,
-                "file appeared while writing",
-            ));
+        if force {
+            std::fs::rename(&tmp, path)
+        } else {
+            // A hard link fails if the target exists (even one created
+            // since the check above, or a dangling symlink), so an existing
+            // file is never replaced; then the temporary name goes.
+            std::fs::hard_link(&tmp, path)?;
+            std::fs::remove_file(&tmp)
         }
-        std::fs::rename(&tmp, path)
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);

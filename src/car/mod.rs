@@ -689,6 +689,34 @@ impl Car {
     /// Validate a car document. Every key is range-checked; unknown keys are
     /// errors.
     pub fn from_table(file: &str, doc: &toml::Table) -> Result<Car, InputError> {
+        // A section given as a plain value is a type error, not a missing key.
+        for section in [
+            "mass",
+            "geometry",
+            "aero",
+            "tyre",
+            "powertrain",
+            "suspension",
+            "setup",
+        ] {
+            if let Some(v) = doc.get(section).filter(|v| !v.is_table()) {
+                return Err(InputError::new(
+                    file,
+                    format!("key `{section}`"),
+                    format!("expected a table [{section}], found {v}"),
+                ));
+            }
+        }
+        for axle in ["front", "rear"] {
+            if let Some(v) = reader::lookup(doc, &format!("tyre.{axle}")).filter(|v| !v.is_table())
+            {
+                return Err(InputError::new(
+                    file,
+                    format!("key `tyre.{axle}`"),
+                    format!("expected a table [tyre.{axle}], found {v}"),
+                ));
+            }
+        }
         let r = Reader::new(file, doc);
         let name = r.string("name")?.unwrap_or_else(|| file.to_string());
         let mass = Mass {

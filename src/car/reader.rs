@@ -172,6 +172,13 @@ impl<'a> Reader<'a> {
     }
 
     fn number(&self, key: &str, v: &toml::Value, range: Range) -> Result<f64, InputError> {
+        let show = |x: f64| {
+            if x != 0.0 && x.is_finite() && (x.abs() >= 1e7 || x.abs() < 1e-4) {
+                format!("{x:e}")
+            } else {
+                format!("{x}")
+            }
+        };
         let x = as_number(v).ok_or_else(|| {
             self.err(
                 key,
@@ -185,7 +192,7 @@ impl<'a> Reader<'a> {
         if !range.contains(x) {
             return Err(self.err(
                 key,
-                format!("{x} is out of range; allowed: {}", range.describe()),
+                format!("{} is out of range; allowed: {}", show(x), range.describe()),
             ));
         }
         Ok(x)

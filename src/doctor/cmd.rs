@@ -219,20 +219,33 @@ pub fn detection_text(found: &[Detection]) -> String {
     out
 }
 
+/// A parameter value for JSON, with binary noise rounded off (12
+/// significant digits: `0.030000000000000027` is `0.03`).
+fn param_json(v: &crate::doctor::ParamValue) -> Value {
+    match v {
+        crate::doctor::ParamValue::Number(x) => json!(sig(*x)),
+        other => serde_json::to_value(other).expect("json"),
+    }
+}
+
+fn sig(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let d = 11 - x.abs().log10().floor() as i32;
+    r(x, d.clamp(0, 15))
+}
+
 fn change_value(rm: &Remedy) -> Value {
     let values: serde_json::Map<String, Value> = rm
         .changes
         .iter()
-        .map(|c| (c.key.clone(), serde_json::to_value(&c.new).expect("json")))
+        .map(|c| (c.key.clone(), param_json(&c.new)))
         .collect();
-    let new_value = match rm.changes.first() {
-        Some(c) => serde_json::to_value(&c.new).expect("json"),
-        None => Value::Null,
-    };
     json!({
-        "new_value": new_value,
-        "old_value": rm.changes.first().and_then(|c| c.old.as_ref()).map(|v| serde_json::to_value(v).expect("json")),
-        "step": rm.step,
+        "new_value": rm.changes.first().map(|c| param_json(&c.new)),
+        "old_value": rm.changes.first().and_then(|c| c.old.as_ref()).map(param_json),
+        "step": rm.step.map(sig),
         "step_percent": rm.step_percent.map(|p| r(p, 2)),
         "unit": rm.unit,
         "large_step": rm.large_step,
