@@ -104,7 +104,11 @@ pub fn resolve(text: &str) -> Result<String, Error> {
                         .find(|s| &s.0 == id)
                         .map(|s| s.1)
                         .unwrap_or(0.0);
-                    format!("{id} ({title}; match {:.0} %)", s.min(1.0) * 100.0)
+                    if s > 0.0 {
+                        format!("{id} ({title}; match {:.0} %)", s.min(1.0) * 100.0)
+                    } else {
+                        format!("{id} ({title})")
+                    }
                 })
                 .collect::<Vec<_>>()
                 .join(", ");
