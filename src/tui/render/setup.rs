@@ -54,7 +54,8 @@ pub fn summary(app: &App) -> Vec<Line<'static>> {
             Span::raw(format!("{} Δref ", fmt_time(app.lap.lap_time_s))),
             Span::styled(format!("{} s", fmt_delta(d)), th.bold()),
         ]),
-        Line::styled("Δ balance ° (+ understeer)", th.dim()),
+        // "+ = understeer" shortened when the panel is narrow (80 columns).
+        Line::styled("Δ balance ° (+ = US)", th.dim()),
         Line::from(format!(
             "E {:+.2} M {:+.2} X {:+.2}",
             b.entry - rb.entry,
