@@ -243,3 +243,152 @@ fn an_open_centreline_gives_an_open_racing_line_inside_its_width() {
     let apex = apex.unwrap();
     assert!(apex.width_left_m < 2.0, "apex {apex:?}");
 }
+
+/// Monza's centreline (the TUM database, used by path only), or `None` (the
+/// test prints that it skipped) when the shared data folder is absent.
+fn monza_rows() -> Option<Vec<String>> {
+    let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/tumftm-racetrack-database/tracks/Monza.csv");
+    match std::fs::read_to_string(&f) {
+        Ok(t) => Some(t.lines().map(str::to_string).collect()),
+        Err(_) => {
+            assert!(
+                std::env::var("CI").map_or(true, |v| v != "true"),
+                "{} missing while CI=true",
+                f.display()
+            );
+            eprintln!("skipped: {} not found", f.display());
+            None
+        }
+    }
+}
+
+#[test]
+fn extra_columns_are_rejected_naming_the_row_and_the_columns() {
+    let mut rows = centreline(100);
+    rows[30] = "1.0,2.0,5.0,5.0,7.0".to_string();
+    let e = parse("wide.csv", &rows).unwrap_err();
+    assert_eq!((e.file.as_str(), e.place.as_str()), ("wide.csv", "row 31"));
+    assert!(
+        e.message
+            .contains("expected 4 columns (x_m,y_m,w_tr_right_m,w_tr_left_m), found 5"),
+        "{e}"
+    );
+    // A racing line takes exactly x_m,y_m.
+    let mut rows = vec!["# x_m,y_m".to_string()];
+    for i in 0..100 {
+        let t = i as f64 / 100.0 * 2.0 * PI;
+        rows.push(format!("{:.4},{:.4}", 100.0 * t.cos(), 100.0 * t.sin()));
+    }
+    rows[12] = format!("{},5.0", rows[12]);
+    let e = parse("rl.csv", &rows).unwrap_err();
+    assert_eq!(e.place, "row 13");
+    assert!(
+        e.message.contains("expected 2 columns (x_m,y_m), found 3"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_outlier_point_names_its_row() {
+    let Some(mut rows) = monza_rows() else { return };
+    // Row 40 (file line) about 190 m off the line.
+    rows[39] = "1,2,3,4".to_string();
+    let e = parse("Monza.csv", &rows).unwrap_err();
+    assert_eq!((e.file.as_str(), e.place.as_str()), ("Monza.csv", "row 40"));
+    assert!(
+        e.message.contains("outlier") && e.message.contains("10x the median point spacing"),
+        "{e}"
+    );
+    // The same on a synthetic lap, and on its first row (where the stray
+    // point makes the lap look open).
+    let mut rows = centreline(300);
+    rows[100] = "0.0,0.0,5.0,5.0".to_string();
+    assert_eq!(parse("o.csv", &rows).unwrap_err().place, "row 101");
+    let mut rows = centreline(300);
+    rows[1] = "0.0,0.0,5.0,5.0".to_string();
+    assert_eq!(parse("o.csv", &rows).unwrap_err().place, "row 2");
+    // A sparse straight (one point every 100 m between 1 m spacing) is no
+    // outlier: it lies between its neighbours.
+    let mut rows = vec!["# x_m,y_m,w_tr_right_m,w_tr_left_m".to_string()];
+    for i in 0..50 {
+        rows.push(format!("{i}.0,0.0,5.0,5.0"));
+    }
+    for x in [150.0, 250.0, 350.0] {
+        rows.push(format!("{x},0.0,5.0,5.0"));
+    }
+    for i in 0..50 {
+        rows.push(format!("{}.0,0.0,5.0,5.0", 400 + i));
+    }
+    let t = parse("sparse.csv", &rows).unwrap();
+    assert!(!t.closed);
+}
+
+#[test]
+fn a_lap_smaller_than_the_smoothing_keeps_is_rejected() {
+    // A 3 m circle (lap 18.8 m), 100 points, widths 5/5.
+    let mut rows = vec!["# x_m,y_m,w_tr_right_m,w_tr_left_m".to_string()];
+    for i in 0..100 {
+        let t = i as f64 / 100.0 * 2.0 * PI;
+        rows.push(format!("{:.5},{:.5},5,5", 3.0 * t.cos(), 3.0 * t.sin()));
+    }
+    let e = parse("tiny.csv", &rows).unwrap_err();
+    assert_eq!(e.file, "tiny.csv");
+    assert!(
+        e.message.contains("18.8 m long") && e.message.contains("minimum is 120 m"),
+        "{e}"
+    );
+    // The same circle as a racing line.
+    let rl: Vec<String> = std::iter::once("# x_m,y_m".to_string())
+        .chain(
+            rows[1..]
+                .iter()
+                .map(|r| r.trim_end_matches(",5,5").to_string()),
+        )
+        .collect();
+    let e = parse("tiny_rl.csv", &rl).unwrap_err();
+    assert!(e.message.contains("minimum is 120 m"), "{e}");
+    // An open zig-zag of 2 m teeth: long enough, but smoothing flattens
+    // it to a straight line, losing far more than 5 % of the length.
+    let mut rows = vec!["# x_m,y_m".to_string()];
+    for i in 0..200 {
+        rows.push(format!(
+            "{}.0,{}",
+            2 * i,
+            if i % 2 == 0 { 0.0 } else { 2.0 }
+        ));
+    }
+    let e = parse("zigzag.csv", &rows).unwrap_err();
+    assert_eq!(e.file, "zigzag.csv");
+    assert!(
+        e.message.contains("smoothing shortens") && e.message.contains("at least 95 %"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_row_narrower_than_the_car_and_margins_is_rejected() {
+    let Some(mut rows) = monza_rows() else { return };
+    let f: Vec<&str> = rows[19].split(',').collect();
+    rows[19] = format!("{},{},0,0", f[0], f[1]);
+    let e = parse("Monza.csv", &rows).unwrap_err();
+    assert_eq!((e.file.as_str(), e.place.as_str()), ("Monza.csv", "row 20"));
+    assert!(
+        e.message.contains("usable width")
+            && e.message.contains("car width 2 m")
+            && e.message.contains("2 x 0.3 m")
+            && e.message.contains(">= 0"),
+        "{e}"
+    );
+    // 2.6 m exactly is enough for the default 2.0 m car; a 3 m car is not.
+    let mut rows = centreline(200);
+    rows[50] = rows[50].replace(",5.0,5.0", ",1.3,1.3");
+    parse("narrow.csv", &rows).unwrap();
+    let wide = LoadOptions {
+        vehicle_width_m: 3.0,
+        ..LoadOptions::default()
+    };
+    let e = track::from_text("narrow.csv", &rows.join("\n"), &wide).unwrap_err();
+    assert_eq!(e.place, "row 51");
+    assert!(e.message.contains("at least 3.60 m wide"), "{e}");
+}

@@ -85,6 +85,7 @@ fn all_centrelines_give_a_racing_line_inside_the_limits_shorter_and_straighter()
         vehicle_width_m: width,
         ..LoadOptions::default()
     };
+    let (mut overall, mut kept_min) = (f64::INFINITY, f64::INFINITY);
     for f in files {
         let name = f.display().to_string();
         let text = std::fs::read_to_string(&f).unwrap();
@@ -92,9 +93,10 @@ fn all_centrelines_give_a_racing_line_inside_the_limits_shorter_and_straighter()
             tum::import_centreline(&name, &text, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
         let (cl, rl) = (&imp.centreline, &imp.raceline);
         assert!(rl.closed && cl.closed, "{name}: circuits are closed");
-        // Every station of the driven line keeps the car on the track:
-        // lateral offset from the published centreline within the widths
-        // less half the car (the 0.3 m margin absorbs the smoothing).
+        // Every station of the driven line keeps the car on the track with
+        // the documented margin: lateral offset from the published
+        // centreline within the widths less half the car and
+        // `tum::MARGIN_M` (0.3 m), less CLEARANCE_SLACK_M.
         let raw = read_raw(&text);
         let mut hint = None;
         let mut worst: f64 = f64::INFINITY;
@@ -105,10 +107,16 @@ fn all_centrelines_give_a_racing_line_inside_the_limits_shorter_and_straighter()
             worst = worst.min(room);
         }
         assert!(
-            worst >= 0.0,
-            "{name}: the car leaves the track by {:.3} m",
-            -worst
+            worst >= tum::MARGIN_M - CLEARANCE_SLACK_M,
+            "{name}: the car comes within {worst:.3} m of the edge; documented margin {} m",
+            tum::MARGIN_M
         );
+        overall = overall.min(worst);
+        // The smoothing keeps the lap's length (the importer rejects a
+        // loss of more than 5 %).
+        let raw_xy: Vec<[f64; 2]> = raw.iter().map(|r| [r[0], r[1]]).collect();
+        let kept = cl.length_m / track::geometry::polyline_length(&raw_xy, true);
+        kept_min = kept_min.min(kept);
         assert!(
             rl.length_m <= cl.length_m,
             "{name}: racing line {:.1} m longer than the centreline {:.1} m",
@@ -144,7 +152,20 @@ fn all_centrelines_give_a_racing_line_inside_the_limits_shorter_and_straighter()
             }
         );
     }
+    eprintln!(
+        "all centrelines: closest approach to the edge beyond half the car {overall:.3} m \
+         (margin {} m); smoothing keeps >= {:.4} of the raw length",
+        tum::MARGIN_M,
+        kept_min
+    );
 }
+
+/// How far inside the 0.3 m margin the driven line may come [m]: the
+/// importer re-solves until no station is more than
+/// `tum::CLEARANCE_TOLERANCE_M` (1 cm) short, measured exactly as here
+/// (projection on the raw polyline, widths interpolated linearly); the rest
+/// covers the capped number of re-solves.
+const CLEARANCE_SLACK_M: f64 = 0.02;
 
 /// The tangent of a closed curve turns through a whole number of
 /// revolutions: +-1 for a simple loop, 0 for a figure-eight.
@@ -180,6 +201,17 @@ fn all_racing_lines_import_as_closed_circuits() {
         let t = track::load(&f, &LoadOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(t.closed, "{name}");
         assert!(t.raceline_length_m.is_none(), "{name}: driven as given");
+        let text = std::fs::read_to_string(&f).unwrap();
+        let xy: Vec<[f64; 2]> = text
+            .lines()
+            .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+            .map(|l| {
+                let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().unwrap()).collect();
+                [v[0], v[1]]
+            })
+            .collect();
+        let kept = t.length_m / track::geometry::polyline_length(&xy, true);
+        eprintln!("{name}: smoothing keeps {kept:.4} of the raw length");
         assert!(
             t.length_m > 2000.0 && t.length_m < 8000.0,
             "{name}: {} m",

@@ -15,6 +15,50 @@ pub const OPTIMISATION_STEP_M: f64 = 3.0;
 pub const STATION_STEP_M: f64 = 1.0;
 /// Clearance kept to the track edge besides half the car width [m].
 pub const MARGIN_M: f64 = 0.3;
+/// Re-solves at most after tightening the bounds where the driven line
+/// comes closer to the raw edges than half the car plus [`MARGIN_M`].
+pub const CLEARANCE_ROUNDS: usize = 4;
+/// Shortfall of the clearance that is accepted without a re-solve [m].
+pub const CLEARANCE_TOLERANCE_M: f64 = 0.01;
+
+/// A point farther than this many median point spacings from both of its
+/// neighbours, where the line doubles back through it, is an outlier (see
+/// [`find_outlier`]).
+pub const OUTLIER_SPACINGS: f64 = 10.0;
+
+/// The first outlier point: one that is farther than [`OUTLIER_SPACINGS`]
+/// median spacings from both neighbours *and* where the detour through it
+/// is more than twice the direct distance between the neighbours (the line
+/// turns back by more than about 120 degrees there). The second condition
+/// keeps sparsely sampled straights legal (a lone point on a straight is
+/// far from both neighbours but lies between them); a stray point that
+/// leaves the line and returns fails both. In the TUM database the nearest
+/// neighbour of every point is at most 1.07 median spacings away.
+///
+/// An endpoint of an open line has one neighbour; it is an outlier when it
+/// is that far from it while the line without it would close (a lap whose
+/// first or last row is stray).
+pub fn find_outlier(xy: &[[f64; 2]], closed: bool, median: f64) -> Option<usize> {
+    let n = xy.len();
+    let limit = OUTLIER_SPACINGS * median.max(1e-9);
+    let d = |a: usize, b: usize| (xy[a][0] - xy[b][0]).hypot(xy[a][1] - xy[b][1]);
+    (0..n).find(|&i| {
+        if !closed && (i == 0 || i + 1 == n) {
+            if n < 4 {
+                return false;
+            }
+            let (nb, far_end, other) = if i == 0 {
+                (1, n - 1, 1)
+            } else {
+                (n - 2, 0, n - 2)
+            };
+            return d(i, nb) > limit && d(other, far_end) <= 3.0 * median;
+        }
+        let (a, b) = ((i + n - 1) % n, (i + 1) % n);
+        let (da, db) = (d(i, a), d(i, b));
+        da.min(db) > limit && da + db > 2.0 * d(a, b)
+    })
+}
 
 /// Points read from a CSV with their file row numbers (1-based lines).
 #[derive(Debug, Clone)]
@@ -40,12 +84,12 @@ pub fn parse(file: &str, text: &str, ncols: usize) -> Result<Points, InputError>
             continue;
         }
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() < ncols {
+        if fields.len() != ncols {
             return Err(InputError::new(
                 file,
                 format!("row {row}"),
                 format!(
-                    "expected {ncols} columns ({}), found {}",
+                    "expected {ncols} columns ({}), found {}; allowed: exactly {ncols}",
                     names[..ncols].join(","),
                     fields.len()
                 ),
@@ -116,6 +160,26 @@ pub fn parse(file: &str, text: &str, ncols: usize) -> Result<Points, InputError>
     let median = spacing[spacing.len() / 2];
     let (a, b) = (xy[0], xy[xy.len() - 1]);
     let closed = (a[0] - b[0]).hypot(a[1] - b[1]) <= 3.0 * median.max(1e-9);
+    if let Some(i) = find_outlier(&xy, closed, median) {
+        let n = xy.len();
+        let d = |a: usize, b: usize| (xy[a][0] - xy[b][0]).hypot(xy[a][1] - xy[b][1]);
+        let near = if i == 0 {
+            d(0, 1)
+        } else if i + 1 == n {
+            d(i, i - 1)
+        } else {
+            d(i, i - 1).min(d(i, (i + 1) % n))
+        };
+        return Err(InputError::new(
+            file,
+            format!("row {}", rows[i]),
+            format!(
+                "outlier point: {near:.1} m from its neighbours and doubling back \
+                 ({OUTLIER_SPACINGS}x the median point spacing {median:.2} m is the most allowed \
+                 for a point that leaves the line and returns)"
+            ),
+        ));
+    }
     if let Some((i, j)) = geometry::find_bad_crossing(&xy, closed, 200.0, 20.0) {
         let n = xy.len();
         return Err(InputError::new(
@@ -187,7 +251,52 @@ pub fn import_raceline(file: &str, text: &str) -> Result<Track, InputError> {
         STATION_STEP_M,
     );
     check_finite(file, &line)?;
+    check_smoothing(file, &pts, &line)?;
     Ok(track_from(file, line))
+}
+
+/// A closed lap must be at least this many smoothing wavelengths
+/// ([`DEFAULT_SMOOTHING_CUTOFF_M`]) long: the smoothing flattens whole-lap
+/// features shorter than that (a 3 m circle shrinks to a dot).
+pub const MIN_LAP_WAVELENGTHS: f64 = 4.0;
+/// The smoothed line must keep at least this fraction of the raw polyline's
+/// length; losing more means the points describe features smaller than the
+/// smoothing keeps. The TUM database loses at most 0.1 % (centrelines keep
+/// >= 0.9990 of their polyline length, racing lines >= 0.9999).
+pub const MIN_SMOOTHED_LENGTH_FRACTION: f64 = 0.95;
+
+/// Reject lines whose features the smoothing cannot keep: a closed lap
+/// shorter than [`MIN_LAP_WAVELENGTHS`] x the smoothing wavelength, or a
+/// smoothed line shorter than [`MIN_SMOOTHED_LENGTH_FRACTION`] of the raw
+/// polyline.
+fn check_smoothing(file: &str, pts: &Points, line: &SmoothLine) -> Result<(), InputError> {
+    let raw = geometry::polyline_length(&pts.xy, pts.closed);
+    let min_lap = MIN_LAP_WAVELENGTHS * DEFAULT_SMOOTHING_CUTOFF_M;
+    if pts.closed && raw < min_lap {
+        return Err(InputError::new(
+            file,
+            "rows",
+            format!(
+                "the closed lap is {raw:.1} m long; the minimum is {min_lap:.0} m \
+                 ({MIN_LAP_WAVELENGTHS} x the {DEFAULT_SMOOTHING_CUTOFF_M} m smoothing wavelength, \
+                 which flattens anything shorter)"
+            ),
+        ));
+    }
+    if line.length_m < MIN_SMOOTHED_LENGTH_FRACTION * raw {
+        return Err(InputError::new(
+            file,
+            "rows",
+            format!(
+                "smoothing shortens the line from {raw:.1} m to {:.1} m: its features are smaller \
+                 than the {DEFAULT_SMOOTHING_CUTOFF_M} m smoothing wavelength keeps; the smoothed \
+                 line must keep at least {:.0} % of the length",
+                line.length_m,
+                100.0 * MIN_SMOOTHED_LENGTH_FRACTION
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn check_finite(file: &str, line: &SmoothLine) -> Result<(), InputError> {
@@ -206,6 +315,35 @@ fn check_finite(file: &str, line: &SmoothLine) -> Result<(), InputError> {
             "the points do not form a usable line (degenerate geometry)",
         ))
     }
+}
+
+/// Every raw row must leave room for the car and both margins:
+/// `w_tr_right_m + w_tr_left_m - vehicle_width - 2 * MARGIN_M >= 0`.
+/// (Station widths are interpolated linearly between rows, so their sums
+/// are never below the smallest row's.)
+fn check_usable_width(file: &str, pts: &Points, vehicle_width_m: f64) -> Result<(), InputError> {
+    let need = vehicle_width_m + 2.0 * MARGIN_M;
+    let Some(widths) = &pts.widths else {
+        return Ok(());
+    };
+    for (w, row) in widths.iter().zip(&pts.rows) {
+        let usable = w[0] + w[1] - need;
+        if usable < 0.0 {
+            return Err(InputError::new(
+                file,
+                format!("row {row}"),
+                format!(
+                    "the track is {:.3} m wide (w_tr_right_m {} + w_tr_left_m {}); usable width \
+                     w_tr_right_m + w_tr_left_m - car width {vehicle_width_m} m - 2 x {MARGIN_M} m \
+                     margin = {usable:.3} m; allowed: >= 0 (at least {need:.2} m wide)",
+                    w[0] + w[1],
+                    w[1],
+                    w[0]
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Read a TUM centreline CSV and compute the minimum-curvature racing line
@@ -227,6 +365,7 @@ pub fn import_centreline(
         ));
     }
     let pts = parse(file, text, 4)?;
+    check_usable_width(file, &pts, opts.vehicle_width_m)?;
     let widths = pts.widths.as_deref();
     let raw_widths = pts.widths.clone().unwrap_or_default();
     let mut centre = smooth_line(
@@ -237,6 +376,7 @@ pub fn import_centreline(
         STATION_STEP_M,
     );
     check_finite(file, &centre)?;
+    check_smoothing(file, &pts, &centre)?;
     geometry::rebase_widths(&pts.xy, &raw_widths, pts.closed, &mut centre.stations);
     let mut nodes = smooth_line(
         &pts.xy,
@@ -267,7 +407,8 @@ pub fn import_centreline(
             l = l.max(0.8 / k);
         }
         if l > h {
-            // Narrower than the car plus margins: drive the middle.
+            // Only the curvature cap can cross the bounds (the rows were
+            // checked wide enough for the car): drive the middle.
             let mid = 0.5 * (wl - wr);
             l = mid;
             h = mid;
@@ -275,27 +416,86 @@ pub fn import_centreline(
         lo.push(l);
         hi.push(h);
     }
-    let sol = mincurv::optimise(&p, &normal, &lo, &hi, pts.closed);
-    let rl_pts: Vec<[f64; 2]> = p
-        .iter()
-        .zip(&normal)
-        .zip(&sol.alpha_m)
-        .map(|((q, nv), a)| [q[0] + a * nv[0], q[1] + a * nv[1]])
-        .collect();
-    let rl_widths: Vec<[f64; 2]> = nodes
-        .stations
-        .iter()
-        .zip(&sol.alpha_m)
-        .map(|(s, a)| [s.width_left_m - a, s.width_right_m + a])
-        .collect();
-    let rl = smooth_line(
-        &rl_pts,
-        Some(&rl_widths),
-        pts.closed,
-        2.0 * OPTIMISATION_STEP_M,
-        STATION_STEP_M,
-    );
-    check_finite(file, &rl)?;
+    // The QP keeps the nodes inside the bounds, but the spline through them
+    // (smoothed at 2 node spacings) cuts slightly deeper into corners, and
+    // the edges are the raw polyline's. So measure the driven line against
+    // the raw edges and, where it comes closer than the clearance, tighten
+    // the bounds of the nearest nodes by the shortfall and solve again.
+    let mut rounds = 0;
+    let (sol, rl) = loop {
+        let sol = mincurv::optimise(&p, &normal, &lo, &hi, pts.closed);
+        let rl_pts: Vec<[f64; 2]> = p
+            .iter()
+            .zip(&normal)
+            .zip(&sol.alpha_m)
+            .map(|((q, nv), a)| [q[0] + a * nv[0], q[1] + a * nv[1]])
+            .collect();
+        let rl_widths: Vec<[f64; 2]> = nodes
+            .stations
+            .iter()
+            .zip(&sol.alpha_m)
+            .map(|(s, a)| [s.width_left_m - a, s.width_right_m + a])
+            .collect();
+        let mut rl = smooth_line(
+            &rl_pts,
+            Some(&rl_widths),
+            pts.closed,
+            2.0 * OPTIMISATION_STEP_M,
+            STATION_STEP_M,
+        );
+        check_finite(file, &rl)?;
+        geometry::rebase_widths(&pts.xy, &raw_widths, pts.closed, &mut rl.stations);
+        rounds += 1;
+        if rounds > CLEARANCE_ROUNDS {
+            break (sol, rl);
+        }
+        // Shortfall per node: (left, right) [m].
+        let mut short = vec![[0.0f64; 2]; p.len()];
+        let mut any = false;
+        let mut hint: Option<usize> = None;
+        let m = rl_pts.len();
+        for st in &rl.stations {
+            let (dl, dr) = (clearance - st.width_left_m, clearance - st.width_right_m);
+            let d = |i: usize| (rl_pts[i][0] - st.x_m).hypot(rl_pts[i][1] - st.y_m);
+            let window: Vec<usize> = match hint {
+                None => (0..m).collect(),
+                Some(h) if pts.closed => (0..21).map(|k| (h + m * 2 - 10 + k) % m).collect(),
+                Some(h) => (h.saturating_sub(10)..(h + 11).min(m)).collect(),
+            };
+            let j = window
+                .into_iter()
+                .min_by(|&a, &b| d(a).total_cmp(&d(b)))
+                .unwrap_or(0);
+            hint = Some(j);
+            if dl > CLEARANCE_TOLERANCE_M || dr > CLEARANCE_TOLERANCE_M {
+                any = true;
+                // The spline between nodes follows its two neighbours.
+                for k in [j + m - 1, j, j + 1] {
+                    if !pts.closed && (k < m || k >= 2 * m) {
+                        continue;
+                    }
+                    let k = k % m;
+                    short[k][0] = short[k][0].max(dl);
+                    short[k][1] = short[k][1].max(dr);
+                }
+            }
+        }
+        if !any {
+            break (sol, rl);
+        }
+        for (k, sh) in short.iter().enumerate() {
+            // A little beyond the shortfall, so one more solve suffices.
+            let (l0, h0) = (lo[k], hi[k]);
+            let h = if sh[0] > 0.0 { h0 - sh[0] - 0.05 } else { h0 };
+            let l = if sh[1] > 0.0 { l0 + sh[1] + 0.05 } else { l0 };
+            if l <= h {
+                (lo[k], hi[k]) = (l, h);
+            } else {
+                let mid = 0.5 * (l0.max(l.min(h0)) + h0.min(h.max(l0)));
+                (lo[k], hi[k]) = (mid, mid);
+            }
+        }
+    };
     let centreline_length = centre.length_m;
     let raceline_length = rl.length_m;
     let mut centreline = track_from(file, centre);
