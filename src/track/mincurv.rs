@@ -67,8 +67,30 @@ pub fn optimise(
     hi: &[f64],
     closed: bool,
 ) -> MinCurvature {
+    optimise_from(p, normal, lo, hi, closed, None)
+}
+
+/// [`optimise`] started from the offsets `start` (clamped into the bounds)
+/// instead of the reference line: a re-solve with slightly tightened bounds
+/// then needs one or two linearisations instead of a full run.
+pub fn optimise_from(
+    p: &[[f64; 2]],
+    normal: &[[f64; 2]],
+    lo: &[f64],
+    hi: &[f64],
+    closed: bool,
+    start: Option<&[f64]>,
+) -> MinCurvature {
     let n = p.len();
-    let mut alpha: Vec<f64> = (0..n).map(|i| 0.0f64.clamp(lo[i], hi[i])).collect();
+    let mut alpha: Vec<f64> = (0..n)
+        .map(|i| {
+            start
+                .and_then(|s| s.get(i))
+                .copied()
+                .unwrap_or(0.0)
+                .clamp(lo[i], hi[i])
+        })
+        .collect();
     if n < 5 {
         return MinCurvature {
             alpha_m: alpha,

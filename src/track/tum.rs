@@ -422,8 +422,10 @@ pub fn import_centreline(
     // the raw edges and, where it comes closer than the clearance, tighten
     // the bounds of the nearest nodes by the shortfall and solve again.
     let mut rounds = 0;
+    let mut previous: Option<Vec<f64>> = None;
     let (sol, rl) = loop {
-        let sol = mincurv::optimise(&p, &normal, &lo, &hi, pts.closed);
+        let sol = mincurv::optimise_from(&p, &normal, &lo, &hi, pts.closed, previous.as_deref());
+        previous = Some(sol.alpha_m.clone());
         let rl_pts: Vec<[f64; 2]> = p
             .iter()
             .zip(&normal)
