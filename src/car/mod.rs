@@ -445,7 +445,7 @@ impl CarSpec {
             ));
         }
         merge(&mut self.doc, &overrides, file, "")?;
-        record_origins(&overrides, "", file, &mut self.origins);
+        record_origins(&overrides, file, &mut self.origins);
         Ok(())
     }
 
@@ -540,25 +540,18 @@ impl CarSpec {
     }
 }
 
+/// Record `file` as the source of every leaf key of `t`.
 fn record_origins(
     t: &toml::Table,
-    prefix: &str,
     file: &str,
     out: &mut std::collections::BTreeMap<String, String>,
 ) {
-    for (k, v) in t {
-        let key = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
-        match v {
-            toml::Value::Table(sub) => record_origins(sub, &key, file, out),
-            _ => {
-                out.insert(key, file.to_string());
-            }
+    reader::walk(t, "", &mut |key, is_table| {
+        if !is_table {
+            out.insert(key.to_string(), file.to_string());
         }
-    }
+        true
+    });
 }
 
 fn merge(

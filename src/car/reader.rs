@@ -381,7 +381,9 @@ impl<'a> Reader<'a> {
     }
 }
 
-fn walk(t: &toml::Table, prefix: &str, f: &mut dyn FnMut(&str, bool) -> bool) {
+/// Visit every key of `t` depth-first as a dotted path; `f(key, is_table)`
+/// returns whether to descend into a table.
+pub fn walk(t: &toml::Table, prefix: &str, f: &mut dyn FnMut(&str, bool) -> bool) {
     for (k, v) in t {
         let key = if prefix.is_empty() {
             k.clone()
