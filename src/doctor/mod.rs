@@ -837,28 +837,10 @@ pub fn same_speed_lap(car: &Car, track: &Track, step_m: f64, lap: &Lap) -> Optio
         s.util_front = state.front.utilisation();
         s.util_rear = state.rear.utilisation();
     }
-    let corners = std::mem::take(&mut out.corners);
-    out.corners = corners
-        .into_iter()
-        .map(|mut c| {
-            let r = out.phase_ranges(&c);
-            let avg = |r: std::ops::Range<usize>, fb: f64| {
-                if r.is_empty() {
-                    fb
-                } else {
-                    let n = r.len() as f64;
-                    r.map(|i| out.samples[i].balance_deg()).sum::<f64>() / n
-                }
-            };
-            let mid = avg(r[1].clone(), out.samples[c.apex_idx].balance_deg());
-            c.balance_deg = PhaseBalance {
-                entry: avg(r[0].clone(), mid),
-                mid,
-                exit: avg(r[2].clone(), mid),
-            };
-            c
-        })
-        .collect();
+    let balances: Vec<PhaseBalance> = out.corners.iter().map(|c| out.corner_balance(c)).collect();
+    for (c, b) in out.corners.iter_mut().zip(balances) {
+        c.balance_deg = b;
+    }
     Some(out)
 }
 
@@ -990,7 +972,6 @@ pub fn diagnose_with_baseline(
 ) -> Result<Diagnosis, Error> {
     let kb = knowledge_base();
     let base = outcome(base_lap, c);
-    let base_same_speed = Some(base_lap.balance_deg());
     let mut plans = plan_causes(kb, c, spec, car);
     let specs: Vec<&CarSpec> = plans.iter().filter_map(|p| p.spec.as_ref()).collect();
     let results = simulate_all(&specs, track, opts, c, base_lap);
@@ -1008,8 +989,9 @@ pub fn diagnose_with_baseline(
                 let r = &mut p.remedy;
                 r.lap_time_delta_s = Some(dt);
                 r.lap_balance_delta_deg = Some(delta(&o.balance, &base.balance));
-                if let (Some(a), Some(b)) = (o.same_speed, base_same_speed) {
-                    r.balance_delta_deg = Some(delta(&a, &b));
+                // The baseline's own lap is its same-speed lap.
+                if let Some(a) = o.same_speed {
+                    r.balance_delta_deg = Some(delta(&a, &base.balance));
                 }
                 if let (Some(m0), Some(m1)) = (base.measure, o.measure) {
                     let imp = m0 - m1;

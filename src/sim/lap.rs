@@ -311,22 +311,28 @@ impl Lap {
                 limit: self.samples[apex].limit,
                 balance_deg: PhaseBalance::default(),
             };
-            let ranges = self.phase_ranges(&corner);
-            let avg = |r: std::ops::Range<usize>, fallback: f64| {
-                if r.is_empty() {
-                    fallback
-                } else {
-                    let len = r.len() as f64;
-                    r.map(|k| self.samples[k].balance_deg()).sum::<f64>() / len
-                }
-            };
-            let mid = avg(ranges[1].clone(), self.samples[apex].balance_deg());
-            corner.balance_deg = PhaseBalance {
-                entry: avg(ranges[0].clone(), mid),
-                mid,
-                exit: avg(ranges[2].clone(), mid),
-            };
+            corner.balance_deg = self.corner_balance(&corner);
             self.corners.push(corner);
+        }
+    }
+
+    /// Balance of one corner per phase: the mean over the phase's stations;
+    /// an empty phase takes the mid value (and an empty mid the apex's).
+    pub fn corner_balance(&self, c: &Corner) -> PhaseBalance {
+        let ranges = self.phase_ranges(c);
+        let avg = |r: std::ops::Range<usize>, fallback: f64| {
+            if r.is_empty() {
+                fallback
+            } else {
+                let len = r.len() as f64;
+                r.map(|k| self.samples[k].balance_deg()).sum::<f64>() / len
+            }
+        };
+        let mid = avg(ranges[1].clone(), self.samples[c.apex_idx].balance_deg());
+        PhaseBalance {
+            entry: avg(ranges[0].clone(), mid),
+            mid,
+            exit: avg(ranges[2].clone(), mid),
         }
     }
 
