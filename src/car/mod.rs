@@ -369,6 +369,82 @@ pub fn param_spec(key: &str) -> Option<&'static ParamSpec> {
         .find(|p| p.key == key)
 }
 
+/// A value of a car key: a number or a word (`powertrain.differential`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum ParamValue {
+    Number(f64),
+    Word(String),
+}
+
+impl ParamValue {
+    pub fn to_toml(&self) -> toml::Value {
+        match self {
+            ParamValue::Number(x) => toml::Value::Float(*x),
+            ParamValue::Word(w) => toml::Value::String(w.clone()),
+        }
+    }
+
+    /// The number, for numeric keys.
+    pub fn number(&self) -> Option<f64> {
+        match self {
+            ParamValue::Number(x) => Some(*x),
+            ParamValue::Word(_) => None,
+        }
+    }
+}
+
+/// The effective value of a tunable key on a validated car (defaults
+/// included): every `[setup]` key and every key of [`OTHER_PARAMS`] as a
+/// number, `powertrain.differential` and `powertrain.layout` as words.
+pub fn car_value(car: &Car, key: &str) -> Option<ParamValue> {
+    use ParamValue::{Number as N, Word as W};
+    let s = &car.setup;
+    Some(match key {
+        "setup.spring_front_n_per_mm" => N(s.spring_front_n_per_mm),
+        "setup.spring_rear_n_per_mm" => N(s.spring_rear_n_per_mm),
+        "setup.arb_front_nm_per_deg" => N(s.arb_front_nm_per_deg),
+        "setup.arb_rear_nm_per_deg" => N(s.arb_rear_nm_per_deg),
+        "setup.brake_bias_front" => N(s.brake_bias_front?),
+        "setup.camber_front_deg" => N(s.camber_front_deg),
+        "setup.camber_rear_deg" => N(s.camber_rear_deg),
+        "setup.tyre_pressure_front_bar" => N(s.tyre_pressure_front_bar),
+        "setup.tyre_pressure_rear_bar" => N(s.tyre_pressure_rear_bar),
+        "setup.toe_front_deg" => N(s.toe_front_deg),
+        "setup.toe_rear_deg" => N(s.toe_rear_deg),
+        "setup.castor_deg" => N(s.castor_deg),
+        "setup.damper_bump_front_n_s_per_m" => N(s.damper_bump_front_n_s_per_m),
+        "setup.damper_bump_rear_n_s_per_m" => N(s.damper_bump_rear_n_s_per_m),
+        "setup.damper_rebound_front_n_s_per_m" => N(s.damper_rebound_front_n_s_per_m),
+        "setup.damper_rebound_rear_n_s_per_m" => N(s.damper_rebound_rear_n_s_per_m),
+        "mass.front_weight_fraction" => N(car.mass.front_weight_fraction),
+        "aero.downforce_area_m2" => N(car.aero.downforce_area_m2),
+        "aero.front_downforce_fraction" => N(car.aero.front_downforce_fraction),
+        "aero.drag_area_m2" => N(car.aero.drag_area_m2),
+        "suspension.roll_centre_front_m" => N(car.suspension.roll_centre_front_m),
+        "suspension.roll_centre_rear_m" => N(car.suspension.roll_centre_rear_m),
+        "suspension.camber_gain_front_deg_per_deg" => {
+            N(car.suspension.camber_gain_front_deg_per_deg)
+        }
+        "suspension.camber_gain_rear_deg_per_deg" => N(car.suspension.camber_gain_rear_deg_per_deg),
+        "powertrain.torque_split_front" => N(car.powertrain.torque_split_front),
+        "powertrain.lsd_locking" => N(car.powertrain.lsd_locking),
+        "powertrain.differential" => W(match car.powertrain.differential {
+            Differential::Open => "open",
+            Differential::Locked => "locked",
+            Differential::Lsd => "lsd",
+        }
+        .to_string()),
+        "powertrain.layout" => W(match car.powertrain.layout {
+            Layout::Rwd => "rwd",
+            Layout::Fwd => "fwd",
+            Layout::Awd => "awd",
+        }
+        .to_string()),
+        _ => return None,
+    })
+}
+
 /// The raw TOML document of a car with its overrides applied, not yet
 /// validated. Setup files and `--set` edit this; [`CarSpec::build`] turns it
 /// into a [`Car`] (or an error naming the file and key).

@@ -27,7 +27,8 @@ pub mod kb;
 
 pub use kb::{Cause, Complaint, Corners, KnowledgeBase, Measure, RemedyDir, Step, knowledge_base};
 
-use crate::car::{Car, CarSpec, Differential, Layout, param_spec};
+use crate::car::{Car, CarSpec, param_spec};
+pub use crate::car::{ParamValue, car_value};
 use crate::sim::{Lap, Limit, PhaseBalance, SimOptions};
 use crate::track::Track;
 use crate::{Error, InputError};
@@ -65,22 +66,7 @@ pub struct ComplaintInfo {
     pub phase: Phase,
 }
 
-/// A value of a car key: a number or a word (`powertrain.differential`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(untagged)]
-pub enum ParamValue {
-    Number(f64),
-    Word(String),
-}
-
 impl ParamValue {
-    pub fn to_toml(&self) -> toml::Value {
-        match self {
-            ParamValue::Number(x) => toml::Value::Float(*x),
-            ParamValue::Word(w) => toml::Value::String(w.clone()),
-        }
-    }
-
     pub fn display(&self) -> String {
         match self {
             ParamValue::Number(x) => fmt_num(*x),
@@ -504,57 +490,6 @@ pub fn score(measure: Measure, improvement: f64, lap_time_delta_s: f64) -> f64 {
 }
 
 // ------------------------------------------------------------ car values
-
-/// The effective value of a tunable key on a validated car (defaults
-/// included). Numbers for numeric keys, words for `powertrain.differential`
-/// and `powertrain.layout`.
-pub fn car_value(car: &Car, key: &str) -> Option<ParamValue> {
-    use ParamValue::{Number as N, Word as W};
-    let s = &car.setup;
-    Some(match key {
-        "setup.spring_front_n_per_mm" => N(s.spring_front_n_per_mm),
-        "setup.spring_rear_n_per_mm" => N(s.spring_rear_n_per_mm),
-        "setup.arb_front_nm_per_deg" => N(s.arb_front_nm_per_deg),
-        "setup.arb_rear_nm_per_deg" => N(s.arb_rear_nm_per_deg),
-        "setup.brake_bias_front" => N(s.brake_bias_front?),
-        "setup.camber_front_deg" => N(s.camber_front_deg),
-        "setup.camber_rear_deg" => N(s.camber_rear_deg),
-        "setup.tyre_pressure_front_bar" => N(s.tyre_pressure_front_bar),
-        "setup.tyre_pressure_rear_bar" => N(s.tyre_pressure_rear_bar),
-        "setup.toe_front_deg" => N(s.toe_front_deg),
-        "setup.toe_rear_deg" => N(s.toe_rear_deg),
-        "setup.castor_deg" => N(s.castor_deg),
-        "setup.damper_bump_front_n_s_per_m" => N(s.damper_bump_front_n_s_per_m),
-        "setup.damper_bump_rear_n_s_per_m" => N(s.damper_bump_rear_n_s_per_m),
-        "setup.damper_rebound_front_n_s_per_m" => N(s.damper_rebound_front_n_s_per_m),
-        "setup.damper_rebound_rear_n_s_per_m" => N(s.damper_rebound_rear_n_s_per_m),
-        "mass.front_weight_fraction" => N(car.mass.front_weight_fraction),
-        "aero.downforce_area_m2" => N(car.aero.downforce_area_m2),
-        "aero.front_downforce_fraction" => N(car.aero.front_downforce_fraction),
-        "aero.drag_area_m2" => N(car.aero.drag_area_m2),
-        "suspension.roll_centre_front_m" => N(car.suspension.roll_centre_front_m),
-        "suspension.roll_centre_rear_m" => N(car.suspension.roll_centre_rear_m),
-        "suspension.camber_gain_front_deg_per_deg" => {
-            N(car.suspension.camber_gain_front_deg_per_deg)
-        }
-        "suspension.camber_gain_rear_deg_per_deg" => N(car.suspension.camber_gain_rear_deg_per_deg),
-        "powertrain.torque_split_front" => N(car.powertrain.torque_split_front),
-        "powertrain.lsd_locking" => N(car.powertrain.lsd_locking),
-        "powertrain.differential" => W(match car.powertrain.differential {
-            Differential::Open => "open",
-            Differential::Locked => "locked",
-            Differential::Lsd => "lsd",
-        }
-        .to_string()),
-        "powertrain.layout" => W(match car.powertrain.layout {
-            Layout::Rwd => "rwd",
-            Layout::Fwd => "fwd",
-            Layout::Awd => "awd",
-        }
-        .to_string()),
-        _ => return None,
-    })
-}
 
 /// Evaluate a `when` condition (`key=word`, `key>number`, `key<number`).
 pub fn condition_holds(car: &Car, cond: &str) -> bool {

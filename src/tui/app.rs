@@ -989,26 +989,7 @@ pub fn stepped(cur: f64, dir: f64, p: &ParamSpec) -> f64 {
 
 /// The value a built car uses for a setup key.
 fn built_value(car: &Car, key: &str) -> Option<f64> {
-    let s = &car.setup;
-    Some(match key {
-        "setup.spring_front_n_per_mm" => s.spring_front_n_per_mm,
-        "setup.spring_rear_n_per_mm" => s.spring_rear_n_per_mm,
-        "setup.arb_front_nm_per_deg" => s.arb_front_nm_per_deg,
-        "setup.arb_rear_nm_per_deg" => s.arb_rear_nm_per_deg,
-        "setup.brake_bias_front" => return s.brake_bias_front,
-        "setup.camber_front_deg" => s.camber_front_deg,
-        "setup.camber_rear_deg" => s.camber_rear_deg,
-        "setup.tyre_pressure_front_bar" => s.tyre_pressure_front_bar,
-        "setup.tyre_pressure_rear_bar" => s.tyre_pressure_rear_bar,
-        "setup.toe_front_deg" => s.toe_front_deg,
-        "setup.toe_rear_deg" => s.toe_rear_deg,
-        "setup.castor_deg" => s.castor_deg,
-        "setup.damper_bump_front_n_s_per_m" => s.damper_bump_front_n_s_per_m,
-        "setup.damper_bump_rear_n_s_per_m" => s.damper_bump_rear_n_s_per_m,
-        "setup.damper_rebound_front_n_s_per_m" => s.damper_rebound_front_n_s_per_m,
-        "setup.damper_rebound_rear_n_s_per_m" => s.damper_rebound_rear_n_s_per_m,
-        _ => return None,
-    })
+    crate::car::car_value(car, key).and_then(|v| v.number())
 }
 
 /// The g-g trail ending at station `idx`: the stations of the last `span_s`
