@@ -10,7 +10,7 @@ use std::fmt::Write;
 const KPH: f64 = 3.6;
 
 /// Round to `d` decimals so the JSON stays readable and stable.
-fn r(x: f64, d: i32) -> f64 {
+pub fn r(x: f64, d: i32) -> f64 {
     let p = 10f64.powi(d);
     (x * p).round() / p
 }
@@ -50,16 +50,20 @@ pub fn sim_json(lap: &Lap) -> String {
     serde_json::to_string_pretty(&sim_value(lap)).expect("json")
 }
 
-fn fmt_time(t: f64) -> String {
+/// Lap time as `m:ss.mmm` (or `ss.mmm` under a minute; `--` when not finite).
+pub fn fmt_time(t: f64) -> String {
     if !t.is_finite() {
-        return "--".to_string();
+        return "--".into();
     }
+    let neg = t < 0.0;
+    let t = t.abs();
     let m = (t / 60.0).floor();
-    if m >= 1.0 {
+    let s = if m >= 1.0 {
         format!("{}:{:06.3}", m as i64, t - 60.0 * m)
     } else {
         format!("{t:.3}")
-    }
+    };
+    if neg { format!("-{s}") } else { s }
 }
 
 /// Human lap summary.

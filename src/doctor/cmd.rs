@@ -5,6 +5,7 @@ use super::{
     match_complaint, match_scores,
 };
 use crate::cli::{CarArgs, load_car, load_track_with};
+use crate::report::r;
 use crate::sim::{PhaseBalance, SimOptions};
 use crate::{Error, InputError};
 use serde_json::{Value, json};
@@ -39,11 +40,6 @@ impl Default for DoctorCommand {
             step_m: 5.0,
         }
     }
-}
-
-fn r(x: f64, d: i32) -> f64 {
-    let p = 10f64.powi(d);
-    (x * p).round() / p
 }
 
 fn balance_json(b: &PhaseBalance) -> Value {

@@ -122,21 +122,7 @@ pub fn centered(area: Rect, w: u16, h: u16) -> Rect {
     }
 }
 
-/// Lap time as `m:ss.mmm` (or `ss.mmm` under a minute).
-pub fn fmt_time(t: f64) -> String {
-    if !t.is_finite() {
-        return "--".into();
-    }
-    let neg = t < 0.0;
-    let t = t.abs();
-    let m = (t / 60.0).floor();
-    let s = if m >= 1.0 {
-        format!("{}:{:06.3}", m as i64, t - 60.0 * m)
-    } else {
-        format!("{t:.3}")
-    };
-    if neg { format!("-{s}") } else { s }
-}
+pub use crate::report::fmt_time;
 
 /// A signed time difference `+0.123`.
 pub fn fmt_delta(d: f64) -> String {
