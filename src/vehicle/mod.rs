@@ -851,20 +851,23 @@ impl VehicleModel {
     /// (ignoring engine power), and the axle that limits it. Returns the
     /// coasting acceleration when even that is beyond the tyres.
     pub fn max_accel_tyres(&self, v: f64, ay: f64, cond: &Conditions) -> (f64, Axle) {
-        let coast = -self.resistance_n(v, cond) / self.effective_mass_kg(v);
-        let hi = coast + 4.0 * G_MPS2 * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2));
-        let ax = find_edge(coast, hi, 2e-4, |ax| {
-            self.evaluate(v, ax, ay, cond).margin_n()
-        });
-        (ax, self.evaluate(v, ax, ay, cond).limiting_axle())
+        self.longitudinal_edge(v, ay, cond, 1.0)
     }
 
     /// Most negative road acceleration (hardest braking) the tyres allow at
     /// `v` and `ay`, and the axle that saturates first.
     pub fn max_decel_tyres(&self, v: f64, ay: f64, cond: &Conditions) -> (f64, Axle) {
+        self.longitudinal_edge(v, ay, cond, -1.0)
+    }
+
+    /// The edge of the feasible road accelerations from coasting in the
+    /// direction `dir` (+1 traction, -1 braking), searched up to 4 g (plus
+    /// the downforce's share) beyond coasting.
+    fn longitudinal_edge(&self, v: f64, ay: f64, cond: &Conditions, dir: f64) -> (f64, Axle) {
         let coast = -self.resistance_n(v, cond) / self.effective_mass_kg(v);
-        let lo = coast - 4.0 * G_MPS2 * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2));
-        let ax = find_edge(coast, lo, 2e-4, |ax| {
+        let far =
+            coast + dir * 4.0 * G_MPS2 * (1.0 + self.downforce_n(v) / (self.mass_kg * G_MPS2));
+        let ax = find_edge(coast, far, 2e-4, |ax| {
             self.evaluate(v, ax, ay, cond).margin_n()
         });
         (ax, self.evaluate(v, ax, ay, cond).limiting_axle())
