@@ -22,7 +22,7 @@ pub use lap::{Corner, Direction, Lap, LapSource, Limit, PhaseBalance, Sample};
 use crate::Error;
 use crate::car::Car;
 use crate::track::{Station, Track};
-use crate::vehicle::{Axle, Conditions, Envelope, VehicleModel};
+use crate::vehicle::{Axle, Conditions, Envelope, VehicleModel, find_edge};
 
 /// How the solver evaluates the vehicle model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -111,31 +111,16 @@ impl LimitSource for Exact<'_> {
     fn corner_speed(&self, st: &Station, cond: &Conditions) -> (f64, Limit) {
         let m = self.model;
         let k = st.curvature_per_m;
-        let ok = |v: f64| {
+        // The car's state coasting round the station at `v`.
+        let state = |v: f64| {
             let coast = -m.resistance_n(v, cond) / m.effective_mass_kg(v);
-            let s = m.evaluate(v, coast, v * v * k, cond);
-            (s.feasible(), s)
+            m.evaluate(v, coast, v * v * k, cond)
         };
-        let (feasible_top, _) = ok(self.top);
-        if feasible_top {
+        if state(self.top).feasible() {
             return (self.top, Limit::TopSpeed);
         }
-        let (mut lo, mut hi) = (0.0, self.top);
-        let mut lim = Limit::Front;
-        for _ in 0..50 {
-            let mid = 0.5 * (lo + hi);
-            let (f, s) = ok(mid);
-            if f {
-                lo = mid;
-            } else {
-                hi = mid;
-                lim = axle_limit(s.limiting_axle());
-            }
-            if hi - lo < 1e-4 {
-                break;
-            }
-        }
-        (lo, lim)
+        let v = find_edge(0.0, self.top, 1e-4, |v| state(v).margin_n());
+        (v, axle_limit(state(v).limiting_axle()))
     }
 
     fn accel(&self, v: f64, st: &Station, cond: &Conditions) -> (f64, Limit) {
@@ -185,7 +170,7 @@ impl Table<'_> {
 impl LimitSource for Table<'_> {
     fn corner_speed(&self, st: &Station, cond: &Conditions) -> (f64, Limit) {
         // h(v) = capacity - demand; scan the speed grid for the first sign
-        // change, then bisect inside the cell.
+        // change, then find the edge inside the cell.
         let h = |v: f64| {
             let (need, scale) = self.demand(v, st, cond);
             self.env.ay_max(v).0 * scale - need
@@ -220,22 +205,11 @@ impl LimitSource for Table<'_> {
             }
             v = self.top;
         }
-        let mut hi = v;
         if h(lo) < 0.0 {
             // Not even the lowest speed works (grip factor ~0): crawl.
             return (lo.max(0.5), axle_limit(self.env.ay_max(lo).1));
         }
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            if h(mid) >= 0.0 {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-            if hi - lo < 1e-4 {
-                break;
-            }
-        }
+        let lo = find_edge(lo, v, 1e-4, h);
         (lo, axle_limit(self.env.ay_max(lo).1))
     }
 

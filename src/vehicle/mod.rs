@@ -429,7 +429,7 @@ impl AxleCurves {
 /// The edge of a feasible interval: `margin(lo) >= 0`, `margin(hi) < 0`,
 /// and `margin` continuous in between. Illinois (modified regula falsi)
 /// iterations to `tol`, returning the feasible end.
-fn find_edge(mut lo: f64, mut hi: f64, tol: f64, margin: impl Fn(f64) -> f64) -> f64 {
+pub fn find_edge(mut lo: f64, mut hi: f64, tol: f64, margin: impl Fn(f64) -> f64) -> f64 {
     let mut f_lo = margin(lo);
     let mut f_hi = margin(hi);
     if f_lo < 0.0 {
