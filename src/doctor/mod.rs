@@ -381,23 +381,6 @@ pub fn corner_subset(lap: &Lap, corners: Corners) -> Vec<usize> {
     if sel.is_empty() { all } else { sel }
 }
 
-/// Station-averaged balance [deg] over the given phases (0 entry, 1 mid,
-/// 2 exit) of the given corners.
-pub fn balance_over(lap: &Lap, corners: &[usize], phases: &[usize]) -> f64 {
-    let mut sum = 0.0;
-    let mut n = 0usize;
-    for &ci in corners {
-        let ranges = lap.phase_ranges(&lap.corners[ci]);
-        for &p in phases {
-            for i in ranges[p].clone() {
-                sum += lap.samples[i].balance_deg();
-                n += 1;
-            }
-        }
-    }
-    if n == 0 { 0.0 } else { sum / n as f64 }
-}
-
 fn phase_index(p: Phase) -> Option<usize> {
     match p {
         Phase::Entry => Some(0),
@@ -417,14 +400,14 @@ pub fn complaint_balance(lap: &Lap, c: &Complaint) -> f64 {
             let b = lap.balance_deg();
             [b.entry, b.mid, b.exit][p]
         }
-        (Some(p), sub) => balance_over(lap, &corner_subset(lap, sub), &[p]),
+        (Some(p), sub) => lap.balance_over(&corner_subset(lap, sub), &[p]),
         (None, sub) => {
             let sub = if sub == Corners::All {
                 Corners::Fast
             } else {
                 sub
             };
-            balance_over(lap, &corner_subset(lap, sub), &[0, 1, 2])
+            lap.balance_over(&corner_subset(lap, sub), &[0, 1, 2])
         }
     }
 }

@@ -173,28 +173,30 @@ impl Lap {
     /// Balance per phase averaged over all corners (weighted by the
     /// stations in each phase).
     pub fn balance_deg(&self) -> PhaseBalance {
-        let mut sums = [0.0f64; 3];
-        let mut counts = [0usize; 3];
-        for c in &self.corners {
-            for (phase, range) in self.phase_ranges(c).into_iter().enumerate() {
-                for i in range {
-                    sums[phase] += self.samples[i].balance_deg();
-                    counts[phase] += 1;
+        let all: Vec<usize> = (0..self.corners.len()).collect();
+        PhaseBalance {
+            entry: self.balance_over(&all, &[0]),
+            mid: self.balance_over(&all, &[1]),
+            exit: self.balance_over(&all, &[2]),
+        }
+    }
+
+    /// Station-averaged balance [deg] over the given phases (0 entry, 1 mid,
+    /// 2 exit) of the given corners (indices into `corners`); 0 when they
+    /// hold no station.
+    pub fn balance_over(&self, corners: &[usize], phases: &[usize]) -> f64 {
+        let mut sum = 0.0;
+        let mut n = 0usize;
+        for &ci in corners {
+            let ranges = self.phase_ranges(&self.corners[ci]);
+            for &p in phases {
+                for i in ranges[p].clone() {
+                    sum += self.samples[i].balance_deg();
+                    n += 1;
                 }
             }
         }
-        let avg = |p: usize| {
-            if counts[p] > 0 {
-                sums[p] / counts[p] as f64
-            } else {
-                0.0
-            }
-        };
-        PhaseBalance {
-            entry: avg(0),
-            mid: avg(1),
-            exit: avg(2),
-        }
+        if n == 0 { 0.0 } else { sum / n as f64 }
     }
 
     /// Index ranges of the entry, mid and exit phases of a corner.
