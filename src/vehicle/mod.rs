@@ -955,18 +955,4 @@ impl VehicleModel {
             st.rear.alpha_at_capacity_rad.to_degrees(),
         )
     }
-
-    /// Slip angle of peak lateral grip of the front and rear axle [deg] at
-    /// `speed_mps` in a straight line (static plus aerodynamic loads).
-    pub fn peak_slip_angles_deg(&self, speed_mps: f64) -> (f64, f64) {
-        let (f, r, _) = self.loads(speed_mps, 0.0, 0.0, G_MPS2);
-        (
-            self.tyre_front
-                .peak_slip_angle(f[0], self.camber_front_deg)
-                .to_degrees(),
-            self.tyre_rear
-                .peak_slip_angle(r[0], self.camber_rear_deg)
-                .to_degrees(),
-        )
-    }
 }
