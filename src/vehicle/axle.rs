@@ -242,7 +242,7 @@ impl AxleCurves {
     }
 
     /// Slip angle at which the axle gives `fy` on the rising branch of its
-    /// curve: Newton's method on `F_in + F_out - fy`, kept inside
+    /// curve: Halley's method on `F_in + F_out - fy`, kept inside
     /// `[0, alpha_cap]` by bisection, until a step is below 1e-7 of
     /// `alpha_cap` (a slip-angle error near 1e-14 of it, independent of the
     /// start). It starts from `hint` (a neighbouring
@@ -275,26 +275,34 @@ impl AxleCurves {
         }
         let (mut lo, mut hi) = (0.0, alpha_cap);
         for _ in 0..60 {
-            let mut f = -fy;
-            let mut d = 0.0;
+            let (mut f, mut d, mut d2) = (-fy, 0.0, 0.0);
             for c in self.0.iter().flatten() {
-                let (fi, di) = c.eval(a);
+                let (fi, di, d2i) = c.eval2(a);
                 f += fi;
                 d += di;
+                d2 += d2i;
             }
             if f > 0.0 {
                 hi = a;
             } else {
                 lo = a;
             }
-            let mut next = if d > 0.0 { a - f / d } else { f64::NAN };
+            // Halley's step `a - 2 f f' / (2 f'^2 - f f'')` (cubic
+            // convergence; `F''` costs a few products more than `F'`), which
+            // from a neighbouring station's slip angle settles in about two
+            // evaluations where Newton's needs three.
+            let den = 2.0 * d * d - f * d2;
+            let mut next = if d > 0.0 && den > 0.0 {
+                a - 2.0 * f * d / den
+            } else {
+                f64::NAN
+            };
             if !(next > lo && next < hi) {
                 next = 0.5 * (lo + hi);
             }
-            // Newton's error after a step is about (F''/2F') step^2, with
-            // |F''/F'| of order 1/alpha_cap away from the peak: a step below
-            // 1e-7 alpha_cap leaves an error near 1e-14 alpha_cap, so take it
-            // unevaluated. No stop on a small force residual: near the peak
+            // Halley's error after a step is of order step^3 / alpha_cap^2
+            // away from the peak: a step below 1e-7 alpha_cap leaves an error
+            // far below 1e-14 alpha_cap, so take it unevaluated. No stop on a small force residual: near the peak
             // the slope is small and a small residual can still be a large
             // slip-angle error, which would make the answer depend on the
             // starting point (a warm start from the neighbouring station).
