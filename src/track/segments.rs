@@ -252,50 +252,34 @@ pub fn parse(file: &str, text: &str) -> Result<Track, InputError> {
     parse_for(file, text, None)
 }
 
-/// Parse an apex TOML track for a car `vehicle_width_m` wide: every
-/// segment must be at least the car plus [`checks::WIDTH_MARGIN_M`] each
-/// side wide.
-pub fn parse_for(
-    file: &str,
-    text: &str,
-    vehicle_width_m: Option<f64>,
-) -> Result<Track, InputError> {
-    let spec: TrackFile = toml::from_str(text).map_err(|e| {
-        let place = e
-            .span()
-            .map(|sp| {
-                format!(
-                    "line {}",
-                    text[..sp.start.min(text.len())].lines().count().max(1)
-                )
-            })
-            .unwrap_or_else(|| "toml".to_string());
-        err(file, place, e.message().to_string())
-    })?;
-    if spec.segment.is_empty() {
-        return Err(err(
-            file,
-            "segment",
-            "a track needs at least one [[segment]]",
-        ));
-    }
-    let default_width = match spec.width_m {
+/// The file-level keys with their defaults, checked.
+struct FileOptions {
+    default_width_m: f64,
+    step_m: f64,
+    closure_tolerance_m: f64,
+    closure_tolerance_deg: f64,
+    start_speed_mps: f64,
+    start_elevation_m: f64,
+}
+
+fn file_options(file: &str, spec: &TrackFile) -> Result<FileOptions, InputError> {
+    let default_width_m = match spec.width_m {
         Some(w) => check_range(file, "width_m", w, 0.0, 100.0, true)?,
         None => 10.0,
     };
-    let step = match spec.station_step_m {
+    let step_m = match spec.station_step_m {
         Some(v) => check_range(file, "station_step_m", v, 0.0, 10.0, true)?,
         None => 1.0,
     };
-    let tol_m = match spec.closure_tolerance_m {
+    let closure_tolerance_m = match spec.closure_tolerance_m {
         Some(v) => check_range(file, "closure_tolerance_m", v, 0.0, 100.0, true)?,
         None => 1.0,
     };
-    let tol_deg = match spec.closure_tolerance_deg {
+    let closure_tolerance_deg = match spec.closure_tolerance_deg {
         Some(v) => check_range(file, "closure_tolerance_deg", v, 0.0, 45.0, true)?,
         None => 1.0,
     };
-    let start_speed = match (spec.start_speed_mps, spec.closed) {
+    let start_speed_mps = match (spec.start_speed_mps, spec.closed) {
         (Some(_), true) => {
             return Err(err(
                 file,
@@ -306,230 +290,244 @@ pub fn parse_for(
         (Some(v), false) => check_range(file, "start_speed_mps", v, 0.0, 150.0, false)?,
         (None, _) => 0.0,
     };
-    let z0 = match spec.start_elevation_m {
+    let start_elevation_m = match spec.start_elevation_m {
         Some(v) => check_range(file, "start_elevation_m", v, -1000.0, 9000.0, false)?,
         None => 0.0,
     };
 
-    let mut segs = Vec::with_capacity(spec.segment.len());
-    let mut sector_starts = Vec::new();
-    let mut s_acc = 0.0;
-    for (i, sp) in spec.segment.iter().enumerate() {
-        let key = |k: &str| format!("segment[{}].{k}", i + 1);
-        let (length, k0, k1) = match sp.kind.as_str() {
-            "straight" => {
-                for (name, v) in [
-                    ("radius_m", sp.radius_m),
-                    ("angle_deg", sp.angle_deg),
-                    ("from_radius_m", sp.from_radius_m),
-                    ("to_radius_m", sp.to_radius_m),
-                ] {
-                    if v.is_some() {
-                        return Err(err(file, key(name), "not allowed on a straight"));
-                    }
-                }
-                let l = require(
-                    file,
-                    &key("length_m"),
-                    sp.length_m,
-                    "allowed: (0, 100000] m",
-                )?;
-                (
-                    check_range(file, &key("length_m"), l, 0.0, 1e5, true)?,
-                    0.0,
-                    0.0,
-                )
-            }
-            "arc" => {
-                if sp.length_m.is_some() {
-                    return Err(err(
-                        file,
-                        key("length_m"),
-                        "not allowed on an arc; give radius_m and angle_deg",
-                    ));
-                }
-                let r = require(
-                    file,
-                    &key("radius_m"),
-                    sp.radius_m,
-                    "allowed: [1, 100000] m",
-                )?;
-                let r = check_range(file, &key("radius_m"), r, 1.0, 1e5, false)?;
-                let a = require(
-                    file,
-                    &key("angle_deg"),
-                    sp.angle_deg,
-                    "allowed: (0, 3600] deg",
-                )?;
-                let a = check_range(file, &key("angle_deg"), a, 0.0, 3600.0, true)?;
-                let sg = direction_sign(file, &key("direction"), sp.direction.as_deref())?;
-                (r * a.to_radians(), sg / r, sg / r)
-            }
-            "transition" => {
-                let l = require(
-                    file,
-                    &key("length_m"),
-                    sp.length_m,
-                    "allowed: (0, 100000] m",
-                )?;
-                let l = check_range(file, &key("length_m"), l, 0.0, 1e5, true)?;
-                let by_radius = sp.from_radius_m.is_some() || sp.to_radius_m.is_some();
-                let by_kappa = sp.from_curvature_per_m.is_some() || sp.to_curvature_per_m.is_some();
-                if by_radius && by_kappa {
-                    return Err(err(
-                        file,
-                        key("from_radius_m"),
-                        "give either from_/to_radius_m (with direction) or from_/to_curvature_per_m, not both",
-                    ));
-                }
-                if by_radius {
-                    let sg = direction_sign(file, &key("direction"), sp.direction.as_deref())?;
-                    let k = |name: &str, v: Option<f64>| -> Result<f64, InputError> {
-                        match v {
-                            None => Ok(0.0),
-                            Some(r) => Ok(sg / check_range(file, &key(name), r, 1.0, 1e5, false)?),
-                        }
-                    };
-                    (
-                        l,
-                        k("from_radius_m", sp.from_radius_m)?,
-                        k("to_radius_m", sp.to_radius_m)?,
-                    )
-                } else {
-                    if sp.direction.is_some() {
-                        return Err(err(
-                            file,
-                            key("direction"),
-                            "not used with signed from_/to_curvature_per_m (positive = left)",
-                        ));
-                    }
-                    let k = |name: &str, v: Option<f64>| match v {
-                        None => Ok(0.0),
-                        Some(k) => check_range(file, &key(name), k, -1.0, 1.0, false),
-                    };
-                    (
-                        l,
-                        k("from_curvature_per_m", sp.from_curvature_per_m)?,
-                        k("to_curvature_per_m", sp.to_curvature_per_m)?,
-                    )
+    Ok(FileOptions {
+        default_width_m,
+        step_m,
+        closure_tolerance_m,
+        closure_tolerance_deg,
+        start_speed_mps,
+        start_elevation_m,
+    })
+}
+
+/// Length and end curvatures `(length_m, k0, k1)` of segment `i` from its
+/// type's keys.
+fn segment_shape(file: &str, i: usize, sp: &SegmentSpec) -> Result<(f64, f64, f64), InputError> {
+    let key = |k: &str| format!("segment[{}].{k}", i + 1);
+    let shape = match sp.kind.as_str() {
+        "straight" => {
+            for (name, v) in [
+                ("radius_m", sp.radius_m),
+                ("angle_deg", sp.angle_deg),
+                ("from_radius_m", sp.from_radius_m),
+                ("to_radius_m", sp.to_radius_m),
+            ] {
+                if v.is_some() {
+                    return Err(err(file, key(name), "not allowed on a straight"));
                 }
             }
-            other => {
+            let l = require(
+                file,
+                &key("length_m"),
+                sp.length_m,
+                "allowed: (0, 100000] m",
+            )?;
+            (
+                check_range(file, &key("length_m"), l, 0.0, 1e5, true)?,
+                0.0,
+                0.0,
+            )
+        }
+        "arc" => {
+            if sp.length_m.is_some() {
                 return Err(err(
                     file,
-                    key("type"),
-                    format!(
-                        "`{other}` is not a segment type; allowed: \"straight\", \"arc\", \"transition\""
-                    ),
+                    key("length_m"),
+                    "not allowed on an arc; give radius_m and angle_deg",
                 ));
             }
-        };
-        // A segment shorter than a millimetre (an arc of 5e-324 deg) has no
-        // length to divide by: its grade and positions would be NaN.
-        if length < MIN_SEGMENT_M {
-            let k = if sp.kind == "arc" {
-                "angle_deg"
+            let r = require(
+                file,
+                &key("radius_m"),
+                sp.radius_m,
+                "allowed: [1, 100000] m",
+            )?;
+            let r = check_range(file, &key("radius_m"), r, 1.0, 1e5, false)?;
+            let a = require(
+                file,
+                &key("angle_deg"),
+                sp.angle_deg,
+                "allowed: (0, 3600] deg",
+            )?;
+            let a = check_range(file, &key("angle_deg"), a, 0.0, 3600.0, true)?;
+            let sg = direction_sign(file, &key("direction"), sp.direction.as_deref())?;
+            (r * a.to_radians(), sg / r, sg / r)
+        }
+        "transition" => {
+            let l = require(
+                file,
+                &key("length_m"),
+                sp.length_m,
+                "allowed: (0, 100000] m",
+            )?;
+            let l = check_range(file, &key("length_m"), l, 0.0, 1e5, true)?;
+            let by_radius = sp.from_radius_m.is_some() || sp.to_radius_m.is_some();
+            let by_kappa = sp.from_curvature_per_m.is_some() || sp.to_curvature_per_m.is_some();
+            if by_radius && by_kappa {
+                return Err(err(
+                    file,
+                    key("from_radius_m"),
+                    "give either from_/to_radius_m (with direction) or from_/to_curvature_per_m, not both",
+                ));
+            }
+            if by_radius {
+                let sg = direction_sign(file, &key("direction"), sp.direction.as_deref())?;
+                let k = |name: &str, v: Option<f64>| -> Result<f64, InputError> {
+                    match v {
+                        None => Ok(0.0),
+                        Some(r) => Ok(sg / check_range(file, &key(name), r, 1.0, 1e5, false)?),
+                    }
+                };
+                (
+                    l,
+                    k("from_radius_m", sp.from_radius_m)?,
+                    k("to_radius_m", sp.to_radius_m)?,
+                )
             } else {
-                "length_m"
-            };
+                if sp.direction.is_some() {
+                    return Err(err(
+                        file,
+                        key("direction"),
+                        "not used with signed from_/to_curvature_per_m (positive = left)",
+                    ));
+                }
+                let k = |name: &str, v: Option<f64>| match v {
+                    None => Ok(0.0),
+                    Some(k) => check_range(file, &key(name), k, -1.0, 1.0, false),
+                };
+                (
+                    l,
+                    k("from_curvature_per_m", sp.from_curvature_per_m)?,
+                    k("to_curvature_per_m", sp.to_curvature_per_m)?,
+                )
+            }
+        }
+        other => {
             return Err(err(
                 file,
-                key(k),
+                key("type"),
                 format!(
-                    "gives a segment {length:e} m long; a segment must be at least {MIN_SEGMENT_M} m long"
+                    "`{other}` is not a segment type; allowed: \"straight\", \"arc\", \"transition\""
                 ),
             ));
         }
-        if sp.kind != "transition" {
-            for (name, v) in [
-                ("from_curvature_per_m", sp.from_curvature_per_m),
-                ("to_curvature_per_m", sp.to_curvature_per_m),
-            ] {
-                if v.is_some() {
-                    return Err(err(file, key(name), "only allowed on a transition"));
-                }
-            }
-        }
-        if sp.kind == "straight" && sp.direction.is_some() {
-            return Err(err(file, key("direction"), "not allowed on a straight"));
-        }
-        let (wl, wr) = match (sp.width_m, sp.width_left_m, sp.width_right_m) {
-            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
-                return Err(err(
-                    file,
-                    key("width_m"),
-                    "give width_m or width_left_m/width_right_m, not both",
-                ));
-            }
-            (Some(w), None, None) => {
-                let w = check_range(file, &key("width_m"), w, 0.0, 100.0, true)?;
-                (w / 2.0, w / 2.0)
-            }
-            (None, l, r) => {
-                let side = |name: &str, v: Option<f64>| match v {
-                    Some(v) => check_range(file, &key(name), v, 0.0, 50.0, false),
-                    None => Ok(default_width / 2.0),
-                };
-                (side("width_left_m", l)?, side("width_right_m", r)?)
-            }
-        };
-        let dz = match sp.elevation_change_m {
-            Some(v) => check_range(
-                file,
-                &key("elevation_change_m"),
-                v,
-                -0.5 * length,
-                0.5 * length,
-                false,
-            )?,
-            None => 0.0,
-        };
-        let bank = match sp.banking_deg {
-            Some(v) => check_range(file, &key("banking_deg"), v, -45.0, 45.0, false)?,
-            None => 0.0,
-        };
-        let grip = match sp.grip_factor {
-            // Below a tenth of the tyre's grip no road holds a car (a grip
-            // of 5e-324 gave infinite axle utilisation).
-            Some(v) => check_range(file, &key("grip_factor"), v, 0.1, 3.0, false)?,
-            None => 1.0,
-        };
-        if sp.sector_start && i > 0 {
-            sector_starts.push(s_acc);
-        }
-        segs.push(Seg {
-            length_m: length,
-            k0,
-            k1,
-            width_left_m: wl,
-            width_right_m: wr,
-            dz_m: dz,
-            banking_rad: bank.to_radians(),
-            grip,
-        });
-        s_acc += length;
-    }
-    let total = s_acc;
-    // Bound the work before doing it: the length, then the stations.
-    checks::check_length(file, "segment", total)?;
-    checks::check_station_count(file, "station_step_m", total, step)?;
-
-    // Segment start poses.
-    let mut starts = Vec::with_capacity(segs.len() + 1);
-    let mut pose = Pose {
-        x: 0.0,
-        y: 0.0,
-        psi: 0.0,
-        z: z0,
     };
-    starts.push(pose);
-    for sg in &segs {
-        pose = sg.pose(pose, sg.length_m);
-        starts.push(pose);
+    Ok(shape)
+}
+
+/// Segment `i` resolved: its shape, widths (`default_width_m` where none
+/// is given), elevation change, banking and grip, every key checked.
+fn segment(
+    file: &str,
+    i: usize,
+    sp: &SegmentSpec,
+    default_width_m: f64,
+) -> Result<Seg, InputError> {
+    let key = |k: &str| format!("segment[{}].{k}", i + 1);
+    let (length, k0, k1) = segment_shape(file, i, sp)?;
+    // A segment shorter than a millimetre (an arc of 5e-324 deg) has no
+    // length to divide by: its grade and positions would be NaN.
+    if length < MIN_SEGMENT_M {
+        let k = if sp.kind == "arc" {
+            "angle_deg"
+        } else {
+            "length_m"
+        };
+        return Err(err(
+            file,
+            key(k),
+            format!(
+                "gives a segment {length:e} m long; a segment must be at least {MIN_SEGMENT_M} m long"
+            ),
+        ));
     }
-    let end = pose;
+    if sp.kind != "transition" {
+        for (name, v) in [
+            ("from_curvature_per_m", sp.from_curvature_per_m),
+            ("to_curvature_per_m", sp.to_curvature_per_m),
+        ] {
+            if v.is_some() {
+                return Err(err(file, key(name), "only allowed on a transition"));
+            }
+        }
+    }
+    if sp.kind == "straight" && sp.direction.is_some() {
+        return Err(err(file, key("direction"), "not allowed on a straight"));
+    }
+    let (wl, wr) = match (sp.width_m, sp.width_left_m, sp.width_right_m) {
+        (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+            return Err(err(
+                file,
+                key("width_m"),
+                "give width_m or width_left_m/width_right_m, not both",
+            ));
+        }
+        (Some(w), None, None) => {
+            let w = check_range(file, &key("width_m"), w, 0.0, 100.0, true)?;
+            (w / 2.0, w / 2.0)
+        }
+        (None, l, r) => {
+            let side = |name: &str, v: Option<f64>| match v {
+                Some(v) => check_range(file, &key(name), v, 0.0, 50.0, false),
+                None => Ok(default_width_m / 2.0),
+            };
+            (side("width_left_m", l)?, side("width_right_m", r)?)
+        }
+    };
+    let dz = match sp.elevation_change_m {
+        Some(v) => check_range(
+            file,
+            &key("elevation_change_m"),
+            v,
+            -0.5 * length,
+            0.5 * length,
+            false,
+        )?,
+        None => 0.0,
+    };
+    let bank = match sp.banking_deg {
+        Some(v) => check_range(file, &key("banking_deg"), v, -45.0, 45.0, false)?,
+        None => 0.0,
+    };
+    let grip = match sp.grip_factor {
+        // Below a tenth of the tyre's grip no road holds a car (a grip
+        // of 5e-324 gave infinite axle utilisation).
+        Some(v) => check_range(file, &key("grip_factor"), v, 0.1, 3.0, false)?,
+        None => 1.0,
+    };
+    Ok(Seg {
+        length_m: length,
+        k0,
+        k1,
+        width_left_m: wl,
+        width_right_m: wr,
+        dz_m: dz,
+        banking_rad: bank.to_radians(),
+        grip,
+    })
+}
+
+/// The closure error `(dx, dy)` to spread over a closed track's stations
+/// (zero for an open course), or the error of a closed track that does not
+/// close within the tolerances.
+fn closure_error(
+    file: &str,
+    closed: bool,
+    end: Pose,
+    opts: &FileOptions,
+) -> Result<(f64, f64), InputError> {
+    let (z0, tol_m, tol_deg) = (
+        opts.start_elevation_m,
+        opts.closure_tolerance_m,
+        opts.closure_tolerance_deg,
+    );
     let (mut ex, mut ey) = (end.x, end.y);
-    if spec.closed {
+    if closed {
         let dist = ex.hypot(ey);
         let dpsi = (end.psi + PI).rem_euclid(2.0 * PI) - PI;
         let dz = end.z - z0;
@@ -539,8 +537,8 @@ pub fn parse_for(
                 "segment",
                 format!(
                     "closed track does not close: the end is {dist:.3} m from the start \
-                     (dx = {ex:.3} m, dy = {ey:.3} m) and its heading is off by {:.3} deg; \
-                     allowed: {tol_m} m and {tol_deg} deg (closure_tolerance_m, closure_tolerance_deg)",
+                 (dx = {ex:.3} m, dy = {ey:.3} m) and its heading is off by {:.3} deg; \
+                 allowed: {tol_m} m and {tol_deg} deg (closure_tolerance_m, closure_tolerance_deg)",
                     dpsi.to_degrees()
                 ),
             ));
@@ -558,10 +556,20 @@ pub fn parse_for(
         ex = 0.0;
         ey = 0.0;
     }
+    Ok((ex, ey))
+}
 
+/// Sector boundaries: the segments' `sector_start` marks and `sectors_m`,
+/// sorted, without duplicates.
+fn sector_bounds(
+    file: &str,
+    sector_starts: Vec<f64>,
+    list: Option<&Vec<f64>>,
+    total: f64,
+) -> Result<Vec<f64>, InputError> {
     // Sectors.
     let mut sectors: Vec<f64> = sector_starts;
-    if let Some(list) = &spec.sectors_m {
+    if let Some(list) = list {
         for (k, &b) in list.iter().enumerate() {
             let b = check_range(file, &format!("sectors_m[{}]", k + 1), b, 0.0, total, true)?;
             if b >= total {
@@ -576,11 +584,23 @@ pub fn parse_for(
     }
     sectors.sort_by(f64::total_cmp);
     sectors.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+    Ok(sectors)
+}
 
+/// Stations every `step` (at most) along the segments from their start
+/// poses, with the closure error `(ex, ey)` spread linearly.
+fn place_stations(
+    segs: &[Seg],
+    starts: &[Pose],
+    total: f64,
+    step: f64,
+    closed: bool,
+    (ex, ey): (f64, f64),
+) -> Vec<Station> {
     // Stations.
-    let nseg = ((total / step).ceil() as usize).max(if spec.closed { 3 } else { 1 });
+    let nseg = ((total / step).ceil() as usize).max(if closed { 3 } else { 1 });
     let ds = total / nseg as f64;
-    let count = if spec.closed { nseg } else { nseg + 1 };
+    let count = if closed { nseg } else { nseg + 1 };
     let mut stations = Vec::with_capacity(count);
     let mut j = 0usize;
     let mut seg_s0 = 0.0;
@@ -613,6 +633,69 @@ pub fn parse_for(
         st.grip_factor = sg.grip;
         stations.push(st);
     }
+    stations
+}
+
+/// Parse an apex TOML track for a car `vehicle_width_m` wide: every
+/// segment must be at least the car plus [`checks::WIDTH_MARGIN_M`] each
+/// side wide.
+pub fn parse_for(
+    file: &str,
+    text: &str,
+    vehicle_width_m: Option<f64>,
+) -> Result<Track, InputError> {
+    let spec: TrackFile = toml::from_str(text).map_err(|e| {
+        let place = e
+            .span()
+            .map(|sp| {
+                format!(
+                    "line {}",
+                    text[..sp.start.min(text.len())].lines().count().max(1)
+                )
+            })
+            .unwrap_or_else(|| "toml".to_string());
+        err(file, place, e.message().to_string())
+    })?;
+    if spec.segment.is_empty() {
+        return Err(err(
+            file,
+            "segment",
+            "a track needs at least one [[segment]]",
+        ));
+    }
+    let opts = file_options(file, &spec)?;
+    let mut segs = Vec::with_capacity(spec.segment.len());
+    let mut sector_starts = Vec::new();
+    let mut s_acc = 0.0;
+    for (i, sp) in spec.segment.iter().enumerate() {
+        if sp.sector_start && i > 0 {
+            sector_starts.push(s_acc);
+        }
+        let sg = segment(file, i, sp, opts.default_width_m)?;
+        s_acc += sg.length_m;
+        segs.push(sg);
+    }
+    let total = s_acc;
+    // Bound the work before doing it: the length, then the stations.
+    checks::check_length(file, "segment", total)?;
+    checks::check_station_count(file, "station_step_m", total, opts.step_m)?;
+
+    // Segment start poses.
+    let mut starts = Vec::with_capacity(segs.len() + 1);
+    let mut pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        psi: 0.0,
+        z: opts.start_elevation_m,
+    };
+    starts.push(pose);
+    for sg in &segs {
+        pose = sg.pose(pose, sg.length_m);
+        starts.push(pose);
+    }
+    let closure = closure_error(file, spec.closed, pose, &opts)?;
+    let sectors = sector_bounds(file, sector_starts, spec.sectors_m.as_ref(), total)?;
+    let stations = place_stations(&segs, &starts, total, opts.step_m, spec.closed, closure);
     let seg_starts: Vec<f64> = segs
         .iter()
         .scan(0.0, |acc, sg| {
@@ -637,7 +720,7 @@ pub fn parse_for(
         length_m: total,
         stations,
         sectors_m: sectors,
-        start_speed_mps: start_speed,
+        start_speed_mps: opts.start_speed_mps,
         raceline_length_m: None,
         centreline_length_m: None,
     })
