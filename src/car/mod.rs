@@ -905,72 +905,293 @@ fn check_tyre_range(
     }
 }
 
+/// A section given as a plain value is a type error, not a missing key.
+fn check_sections(file: &str, doc: &toml::Table) -> Result<(), InputError> {
+    for section in [
+        "mass",
+        "geometry",
+        "aero",
+        "tyre",
+        "powertrain",
+        "suspension",
+        "setup",
+        "driver",
+    ] {
+        if let Some(v) = doc.get(section).filter(|v| !v.is_table()) {
+            return Err(InputError::new(
+                file,
+                format!("key `{section}`"),
+                format!("expected a table [{section}], found {v}"),
+            ));
+        }
+    }
+    for axle in ["front", "rear"] {
+        if let Some(v) = reader::lookup(doc, &format!("tyre.{axle}")).filter(|v| !v.is_table()) {
+            return Err(InputError::new(
+                file,
+                format!("key `tyre.{axle}`"),
+                format!("expected a table [tyre.{axle}], found {v}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The `[mass]` section, every key range-checked.
+fn read_mass(r: &Reader) -> Result<Mass, InputError> {
+    let mass = Mass {
+        total_kg: r.f64("mass.total_kg", Range::closed(MIN_MASS_KG, 100000.0))?,
+        front_weight_fraction: r.f64("mass.front_weight_fraction", Range::FRACTION_OPEN)?,
+        cg_height_m: r.f64("mass.cg_height_m", Range::open_closed(0.0, 3.0))?,
+        yaw_inertia_kg_m2: r.f64("mass.yaw_inertia_kg_m2", Range::open_closed(0.0, 1e7))?,
+    };
+    Ok(mass)
+}
+
+/// The `[geometry]` section, every key range-checked.
+fn read_geometry(r: &Reader) -> Result<Geometry, InputError> {
+    let geometry = Geometry {
+        wheelbase_m: r.f64("geometry.wheelbase_m", Range::open_closed(0.3, 10.0))?,
+        track_front_m: r.f64("geometry.track_front_m", Range::open_closed(0.2, 5.0))?,
+        track_rear_m: r.f64("geometry.track_rear_m", Range::open_closed(0.2, 5.0))?,
+        steering_ratio: r.f64("geometry.steering_ratio", Range::open_closed(0.0, 100.0))?,
+        width_m: r.f64_or("geometry.width_m", 2.0, Range::open_closed(0.2, 6.0))?,
+    };
+    Ok(geometry)
+}
+
+/// The `[aero]` section, every key range-checked.
+fn read_aero(r: &Reader) -> Result<Aero, InputError> {
+    let aero = Aero {
+        drag_area_m2: r.f64("aero.drag_area_m2", Range::closed(0.0, 20.0))?,
+        downforce_area_m2: r.f64_or("aero.downforce_area_m2", 0.0, Range::closed(-5.0, 20.0))?,
+        front_downforce_fraction: r.f64_or(
+            "aero.front_downforce_fraction",
+            0.5,
+            Range::FRACTION,
+        )?,
+        air_density_kg_m3: r.f64_or("aero.air_density_kg_m3", 1.2, Range::open_closed(0.0, 2.0))?,
+    };
+    Ok(aero)
+}
+
+/// The `[powertrain]` section, every key range-checked.
+fn read_powertrain(r: &Reader) -> Result<Powertrain, InputError> {
+    let layout = match r
+        .choice("powertrain.layout", &["rwd", "fwd", "awd"], Some("rwd"))?
+        .as_str()
+    {
+        "fwd" => Layout::Fwd,
+        "awd" => Layout::Awd,
+        _ => Layout::Rwd,
+    };
+    let differential = match r
+        .choice(
+            "powertrain.differential",
+            &["open", "locked", "lsd"],
+            Some("lsd"),
+        )?
+        .as_str()
+    {
+        "open" => Differential::Open,
+        "locked" => Differential::Locked,
+        _ => Differential::Lsd,
+    };
+    let curve = r
+        .pairs(
+            "powertrain.torque_curve_rpm_nm",
+            Range::open_closed(0.0, 50000.0),
+            Range::closed(0.0, 1e5),
+            1,
+        )?
+        .ok_or_else(|| {
+            r.err(
+                "powertrain.torque_curve_rpm_nm",
+                "missing; expected [[rpm, Nm], ...] with at least one point",
+            )
+        })?;
+    if curve.windows(2).any(|w| w[1][0] <= w[0][0]) {
+        return Err(r.err(
+            "powertrain.torque_curve_rpm_nm",
+            "rpm values must increase strictly",
+        ));
+    }
+    if curve.iter().all(|p| p[1] <= 0.0) {
+        return Err(r.err(
+            "powertrain.torque_curve_rpm_nm",
+            "all torques are zero; the car cannot move",
+        ));
+    }
+    let gear_ratios = r
+        .list("powertrain.gear_ratios", Range::open_closed(0.0, 50.0), 1)?
+        .ok_or_else(|| {
+            r.err(
+                "powertrain.gear_ratios",
+                "missing; expected an array of ratios > 0",
+            )
+        })?;
+    if gear_ratios.windows(2).any(|w| w[1] >= w[0]) {
+        return Err(r.err(
+            "powertrain.gear_ratios",
+            "ratios must decrease from first gear to top gear",
+        ));
+    }
+    let shift_rpm = r.f64("powertrain.shift_rpm", Range::open_closed(0.0, 50000.0))?;
+    if shift_rpm <= curve[0][0] {
+        return Err(r.err(
+            "powertrain.shift_rpm",
+            format!(
+                "{shift_rpm} must be above the first torque-curve rpm {}",
+                curve[0][0]
+            ),
+        ));
+    }
+    let rotating_mass_factor = r
+        .list(
+            "powertrain.rotating_mass_factor",
+            Range::closed(0.0, 2.0),
+            1,
+        )?
+        .unwrap_or_default();
+    if !rotating_mass_factor.is_empty() && rotating_mass_factor.len() != gear_ratios.len() {
+        return Err(r.err(
+            "powertrain.rotating_mass_factor",
+            format!(
+                "expected one factor per gear of `powertrain.gear_ratios` ({}), found {}",
+                gear_ratios.len(),
+                rotating_mass_factor.len()
+            ),
+        ));
+    }
+    let powertrain = Powertrain {
+        layout,
+        torque_split_front: r.f64_or("powertrain.torque_split_front", 0.4, Range::FRACTION)?,
+        torque_curve_rpm_nm: curve,
+        gear_ratios,
+        final_drive: r.f64("powertrain.final_drive", Range::open_closed(0.0, 50.0))?,
+        shift_rpm,
+        efficiency: r.f64_or("powertrain.efficiency", 0.9, Range::open_closed(0.0, 1.0))?,
+        differential,
+        lsd_locking: r.f64_or("powertrain.lsd_locking", 0.35, Range::FRACTION)?,
+        rotating_mass_factor,
+    };
+    Ok(powertrain)
+}
+
+/// The `[suspension]` section, every key range-checked.
+fn read_suspension(r: &Reader) -> Result<Suspension, InputError> {
+    let suspension = Suspension {
+        roll_centre_front_m: r.f64_or(
+            "suspension.roll_centre_front_m",
+            0.05,
+            Range::closed(-1.0, 2.0),
+        )?,
+        roll_centre_rear_m: r.f64_or(
+            "suspension.roll_centre_rear_m",
+            0.08,
+            Range::closed(-1.0, 2.0),
+        )?,
+        motion_ratio_front: r.f64_or(
+            "suspension.motion_ratio_front",
+            1.0,
+            Range::open_closed(0.0, 5.0),
+        )?,
+        motion_ratio_rear: r.f64_or(
+            "suspension.motion_ratio_rear",
+            1.0,
+            Range::open_closed(0.0, 5.0),
+        )?,
+        camber_gain_front_deg_per_deg: r.f64_or(
+            "suspension.camber_gain_front_deg_per_deg",
+            0.5,
+            Range::FRACTION,
+        )?,
+        camber_gain_rear_deg_per_deg: r.f64_or(
+            "suspension.camber_gain_rear_deg_per_deg",
+            0.5,
+            Range::FRACTION,
+        )?,
+    };
+    Ok(suspension)
+}
+
+/// The `[setup]` section, each key within its parameter spec's range
+/// (the tyre pressures default to the tyres' optimum).
+fn read_setup(
+    r: &Reader,
+    tyre_front: &TyreParams,
+    tyre_rear: &TyreParams,
+) -> Result<Setup, InputError> {
+    let setup_key = |p: &str| -> Result<f64, InputError> {
+        let spec = param_spec(p).expect("setup key has a spec");
+        r.f64(p, Range::closed(spec.min, spec.max))
+    };
+    let setup_opt = |p: &str, d: f64| -> Result<f64, InputError> {
+        let spec = param_spec(p).expect("setup key has a spec");
+        r.f64_or(p, d, Range::closed(spec.min, spec.max))
+    };
+    let bias_spec = param_spec("setup.brake_bias_front").expect("spec");
+    let setup = Setup {
+        spring_front_n_per_mm: setup_key("setup.spring_front_n_per_mm")?,
+        spring_rear_n_per_mm: setup_key("setup.spring_rear_n_per_mm")?,
+        arb_front_nm_per_deg: setup_opt("setup.arb_front_nm_per_deg", 0.0)?,
+        arb_rear_nm_per_deg: setup_opt("setup.arb_rear_nm_per_deg", 0.0)?,
+        brake_bias_front: r.opt_f64(
+            "setup.brake_bias_front",
+            Range::closed(bias_spec.min, bias_spec.max),
+        )?,
+        camber_front_deg: setup_opt("setup.camber_front_deg", 0.0)?,
+        camber_rear_deg: setup_opt("setup.camber_rear_deg", 0.0)?,
+        tyre_pressure_front_bar: setup_opt(
+            "setup.tyre_pressure_front_bar",
+            tyre_front.optimum_pressure_bar,
+        )?,
+        tyre_pressure_rear_bar: setup_opt(
+            "setup.tyre_pressure_rear_bar",
+            tyre_rear.optimum_pressure_bar,
+        )?,
+        toe_front_deg: setup_opt("setup.toe_front_deg", 0.0)?,
+        toe_rear_deg: setup_opt("setup.toe_rear_deg", 0.0)?,
+        castor_deg: setup_opt("setup.castor_deg", 6.0)?,
+        damper_bump_front_n_s_per_m: setup_opt("setup.damper_bump_front_n_s_per_m", 5000.0)?,
+        damper_bump_rear_n_s_per_m: setup_opt("setup.damper_bump_rear_n_s_per_m", 5000.0)?,
+        damper_rebound_front_n_s_per_m: setup_opt("setup.damper_rebound_front_n_s_per_m", 8000.0)?,
+        damper_rebound_rear_n_s_per_m: setup_opt("setup.damper_rebound_rear_n_s_per_m", 8000.0)?,
+    };
+    Ok(setup)
+}
+
+/// The `[driver]` section, every key range-checked.
+fn read_driver(r: &Reader) -> Result<Driver, InputError> {
+    let driver = Driver {
+        target_balance_deg: match r.list(
+            "driver.target_balance_deg",
+            Range::closed(-10.0, 10.0),
+            3,
+        )? {
+            None => [0.0; 3],
+            Some(v) if v.len() == 3 => [v[0], v[1], v[2]],
+            Some(v) => {
+                return Err(r.err(
+                    "driver.target_balance_deg",
+                    format!("expected [entry, mid, exit], found {} entries", v.len()),
+                ));
+            }
+        },
+    };
+    Ok(driver)
+}
+
 impl Car {
     /// Validate a car document. Every key is range-checked; unknown keys are
     /// errors.
     pub fn from_table(file: &str, doc: &toml::Table) -> Result<Car, InputError> {
-        // A section given as a plain value is a type error, not a missing key.
-        for section in [
-            "mass",
-            "geometry",
-            "aero",
-            "tyre",
-            "powertrain",
-            "suspension",
-            "setup",
-            "driver",
-        ] {
-            if let Some(v) = doc.get(section).filter(|v| !v.is_table()) {
-                return Err(InputError::new(
-                    file,
-                    format!("key `{section}`"),
-                    format!("expected a table [{section}], found {v}"),
-                ));
-            }
-        }
-        for axle in ["front", "rear"] {
-            if let Some(v) = reader::lookup(doc, &format!("tyre.{axle}")).filter(|v| !v.is_table())
-            {
-                return Err(InputError::new(
-                    file,
-                    format!("key `tyre.{axle}`"),
-                    format!("expected a table [tyre.{axle}], found {v}"),
-                ));
-            }
-        }
+        check_sections(file, doc)?;
         let r = Reader::new(file, doc);
         let name = r.string("name")?.unwrap_or_else(|| file.to_string());
-        let mass = Mass {
-            total_kg: r.f64("mass.total_kg", Range::closed(MIN_MASS_KG, 100000.0))?,
-            front_weight_fraction: r.f64("mass.front_weight_fraction", Range::FRACTION_OPEN)?,
-            cg_height_m: r.f64("mass.cg_height_m", Range::open_closed(0.0, 3.0))?,
-            yaw_inertia_kg_m2: r.f64("mass.yaw_inertia_kg_m2", Range::open_closed(0.0, 1e7))?,
-        };
-        let geometry = Geometry {
-            wheelbase_m: r.f64("geometry.wheelbase_m", Range::open_closed(0.3, 10.0))?,
-            track_front_m: r.f64("geometry.track_front_m", Range::open_closed(0.2, 5.0))?,
-            track_rear_m: r.f64("geometry.track_rear_m", Range::open_closed(0.2, 5.0))?,
-            steering_ratio: r.f64("geometry.steering_ratio", Range::open_closed(0.0, 100.0))?,
-            width_m: r.f64_or("geometry.width_m", 2.0, Range::open_closed(0.2, 6.0))?,
-        };
-        let aero = Aero {
-            drag_area_m2: r.f64("aero.drag_area_m2", Range::closed(0.0, 20.0))?,
-            downforce_area_m2: r.f64_or(
-                "aero.downforce_area_m2",
-                0.0,
-                Range::closed(-5.0, 20.0),
-            )?,
-            front_downforce_fraction: r.f64_or(
-                "aero.front_downforce_fraction",
-                0.5,
-                Range::FRACTION,
-            )?,
-            air_density_kg_m3: r.f64_or(
-                "aero.air_density_kg_m3",
-                1.2,
-                Range::open_closed(0.0, 2.0),
-            )?,
-        };
+        let mass = read_mass(&r)?;
+        let geometry = read_geometry(&r)?;
+        let aero = read_aero(&r)?;
         let tyre_front = tyre_params(&r, "front")?;
         let tyre_rear = tyre_params(&r, "rear")?;
         let weight_n = mass.total_kg * crate::G_MPS2;
@@ -986,195 +1207,11 @@ impl Car {
             &tyre_rear,
             weight_n * (1.0 - mass.front_weight_fraction) / 2.0,
         )?;
-        let layout = match r
-            .choice("powertrain.layout", &["rwd", "fwd", "awd"], Some("rwd"))?
-            .as_str()
-        {
-            "fwd" => Layout::Fwd,
-            "awd" => Layout::Awd,
-            _ => Layout::Rwd,
-        };
-        let differential = match r
-            .choice(
-                "powertrain.differential",
-                &["open", "locked", "lsd"],
-                Some("lsd"),
-            )?
-            .as_str()
-        {
-            "open" => Differential::Open,
-            "locked" => Differential::Locked,
-            _ => Differential::Lsd,
-        };
-        let curve = r
-            .pairs(
-                "powertrain.torque_curve_rpm_nm",
-                Range::open_closed(0.0, 50000.0),
-                Range::closed(0.0, 1e5),
-                1,
-            )?
-            .ok_or_else(|| {
-                r.err(
-                    "powertrain.torque_curve_rpm_nm",
-                    "missing; expected [[rpm, Nm], ...] with at least one point",
-                )
-            })?;
-        if curve.windows(2).any(|w| w[1][0] <= w[0][0]) {
-            return Err(r.err(
-                "powertrain.torque_curve_rpm_nm",
-                "rpm values must increase strictly",
-            ));
-        }
-        if curve.iter().all(|p| p[1] <= 0.0) {
-            return Err(r.err(
-                "powertrain.torque_curve_rpm_nm",
-                "all torques are zero; the car cannot move",
-            ));
-        }
-        let gear_ratios = r
-            .list("powertrain.gear_ratios", Range::open_closed(0.0, 50.0), 1)?
-            .ok_or_else(|| {
-                r.err(
-                    "powertrain.gear_ratios",
-                    "missing; expected an array of ratios > 0",
-                )
-            })?;
-        if gear_ratios.windows(2).any(|w| w[1] >= w[0]) {
-            return Err(r.err(
-                "powertrain.gear_ratios",
-                "ratios must decrease from first gear to top gear",
-            ));
-        }
-        let shift_rpm = r.f64("powertrain.shift_rpm", Range::open_closed(0.0, 50000.0))?;
-        if shift_rpm <= curve[0][0] {
-            return Err(r.err(
-                "powertrain.shift_rpm",
-                format!(
-                    "{shift_rpm} must be above the first torque-curve rpm {}",
-                    curve[0][0]
-                ),
-            ));
-        }
-        let rotating_mass_factor = r
-            .list(
-                "powertrain.rotating_mass_factor",
-                Range::closed(0.0, 2.0),
-                1,
-            )?
-            .unwrap_or_default();
-        if !rotating_mass_factor.is_empty() && rotating_mass_factor.len() != gear_ratios.len() {
-            return Err(r.err(
-                "powertrain.rotating_mass_factor",
-                format!(
-                    "expected one factor per gear of `powertrain.gear_ratios` ({}), found {}",
-                    gear_ratios.len(),
-                    rotating_mass_factor.len()
-                ),
-            ));
-        }
-        let powertrain = Powertrain {
-            layout,
-            torque_split_front: r.f64_or("powertrain.torque_split_front", 0.4, Range::FRACTION)?,
-            torque_curve_rpm_nm: curve,
-            gear_ratios,
-            final_drive: r.f64("powertrain.final_drive", Range::open_closed(0.0, 50.0))?,
-            shift_rpm,
-            efficiency: r.f64_or("powertrain.efficiency", 0.9, Range::open_closed(0.0, 1.0))?,
-            differential,
-            lsd_locking: r.f64_or("powertrain.lsd_locking", 0.35, Range::FRACTION)?,
-            rotating_mass_factor,
-        };
+        let powertrain = read_powertrain(&r)?;
         check_gearing(&r, &powertrain, tyre_rear.radius_m)?;
-        let suspension = Suspension {
-            roll_centre_front_m: r.f64_or(
-                "suspension.roll_centre_front_m",
-                0.05,
-                Range::closed(-1.0, 2.0),
-            )?,
-            roll_centre_rear_m: r.f64_or(
-                "suspension.roll_centre_rear_m",
-                0.08,
-                Range::closed(-1.0, 2.0),
-            )?,
-            motion_ratio_front: r.f64_or(
-                "suspension.motion_ratio_front",
-                1.0,
-                Range::open_closed(0.0, 5.0),
-            )?,
-            motion_ratio_rear: r.f64_or(
-                "suspension.motion_ratio_rear",
-                1.0,
-                Range::open_closed(0.0, 5.0),
-            )?,
-            camber_gain_front_deg_per_deg: r.f64_or(
-                "suspension.camber_gain_front_deg_per_deg",
-                0.5,
-                Range::FRACTION,
-            )?,
-            camber_gain_rear_deg_per_deg: r.f64_or(
-                "suspension.camber_gain_rear_deg_per_deg",
-                0.5,
-                Range::FRACTION,
-            )?,
-        };
-        let setup_key = |p: &str| -> Result<f64, InputError> {
-            let spec = param_spec(p).expect("setup key has a spec");
-            r.f64(p, Range::closed(spec.min, spec.max))
-        };
-        let setup_opt = |p: &str, d: f64| -> Result<f64, InputError> {
-            let spec = param_spec(p).expect("setup key has a spec");
-            r.f64_or(p, d, Range::closed(spec.min, spec.max))
-        };
-        let bias_spec = param_spec("setup.brake_bias_front").expect("spec");
-        let setup = Setup {
-            spring_front_n_per_mm: setup_key("setup.spring_front_n_per_mm")?,
-            spring_rear_n_per_mm: setup_key("setup.spring_rear_n_per_mm")?,
-            arb_front_nm_per_deg: setup_opt("setup.arb_front_nm_per_deg", 0.0)?,
-            arb_rear_nm_per_deg: setup_opt("setup.arb_rear_nm_per_deg", 0.0)?,
-            brake_bias_front: r.opt_f64(
-                "setup.brake_bias_front",
-                Range::closed(bias_spec.min, bias_spec.max),
-            )?,
-            camber_front_deg: setup_opt("setup.camber_front_deg", 0.0)?,
-            camber_rear_deg: setup_opt("setup.camber_rear_deg", 0.0)?,
-            tyre_pressure_front_bar: setup_opt(
-                "setup.tyre_pressure_front_bar",
-                tyre_front.optimum_pressure_bar,
-            )?,
-            tyre_pressure_rear_bar: setup_opt(
-                "setup.tyre_pressure_rear_bar",
-                tyre_rear.optimum_pressure_bar,
-            )?,
-            toe_front_deg: setup_opt("setup.toe_front_deg", 0.0)?,
-            toe_rear_deg: setup_opt("setup.toe_rear_deg", 0.0)?,
-            castor_deg: setup_opt("setup.castor_deg", 6.0)?,
-            damper_bump_front_n_s_per_m: setup_opt("setup.damper_bump_front_n_s_per_m", 5000.0)?,
-            damper_bump_rear_n_s_per_m: setup_opt("setup.damper_bump_rear_n_s_per_m", 5000.0)?,
-            damper_rebound_front_n_s_per_m: setup_opt(
-                "setup.damper_rebound_front_n_s_per_m",
-                8000.0,
-            )?,
-            damper_rebound_rear_n_s_per_m: setup_opt(
-                "setup.damper_rebound_rear_n_s_per_m",
-                8000.0,
-            )?,
-        };
-        let driver = Driver {
-            target_balance_deg: match r.list(
-                "driver.target_balance_deg",
-                Range::closed(-10.0, 10.0),
-                3,
-            )? {
-                None => [0.0; 3],
-                Some(v) if v.len() == 3 => [v[0], v[1], v[2]],
-                Some(v) => {
-                    return Err(r.err(
-                        "driver.target_balance_deg",
-                        format!("expected [entry, mid, exit], found {} entries", v.len()),
-                    ));
-                }
-            },
-        };
+        let suspension = read_suspension(&r)?;
+        let setup = read_setup(&r, &tyre_front, &tyre_rear)?;
+        let driver = read_driver(&r)?;
         r.finish(&["tyre", "tyre.front", "tyre.rear"])?;
         Ok(Car {
             name,
