@@ -89,108 +89,69 @@ fn find_reversal(xy: &[[f64; 2]], closed: bool) -> Option<usize> {
     })
 }
 
-/// Parse a TUM CSV: `ncols` = 2 (racing line) or 4 (centreline with widths
-/// right, left).
-pub fn parse(file: &str, text: &str, ncols: usize) -> Result<Points, InputError> {
-    let names = ["x_m", "y_m", "w_tr_right_m", "w_tr_left_m"];
-    let mut xy = Vec::new();
-    let mut widths = Vec::new();
-    let mut rows = Vec::new();
-    for (k, line) in text.lines().enumerate() {
-        let row = k + 1;
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
+/// Column names of a TUM CSV, in order.
+const TUM_COLUMNS: [&str; 4] = ["x_m", "y_m", "w_tr_right_m", "w_tr_left_m"];
+
+/// One data row's `ncols` values (the rest 0): numbers, finite, widths
+/// not negative.
+fn parse_row(file: &str, row: usize, line: &str, ncols: usize) -> Result<[f64; 4], InputError> {
+    let names = TUM_COLUMNS;
+    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    if fields.len() != ncols {
+        return Err(InputError::new(
+            file,
+            format!("row {row}"),
+            format!(
+                "expected {ncols} columns ({}), found {}; allowed: exactly {ncols}",
+                names[..ncols].join(","),
+                fields.len()
+            ),
+        ));
+    }
+    let mut v = [0.0f64; 4];
+    for c in 0..ncols {
+        let x: f64 = fields[c].parse().map_err(|_| {
+            InputError::new(
+                file,
+                format!("row {row}"),
+                format!(
+                    "column `{}`: `{}` is not a number",
+                    names[c],
+                    crate::error::quote(fields[c])
+                ),
+            )
+        })?;
+        if !x.is_finite() {
+            return Err(InputError::new(
+                file,
+                format!("row {row}"),
+                format!("column `{}`: {x} is not finite", names[c]),
+            ));
         }
-        if xy.len() >= checks::MAX_TRACK_POINTS {
-            checks::check_points(file, xy.len() + 1)?;
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != ncols {
+        if c >= 2 && x < 0.0 {
             return Err(InputError::new(
                 file,
                 format!("row {row}"),
                 format!(
-                    "expected {ncols} columns ({}), found {}; allowed: exactly {ncols}",
-                    names[..ncols].join(","),
-                    fields.len()
+                    "column `{}`: width {x} is negative; allowed: >= 0 m",
+                    names[c]
                 ),
             ));
         }
-        let mut v = [0.0f64; 4];
-        for c in 0..ncols {
-            let x: f64 = fields[c].parse().map_err(|_| {
-                InputError::new(
-                    file,
-                    format!("row {row}"),
-                    format!(
-                        "column `{}`: `{}` is not a number",
-                        names[c],
-                        crate::error::quote(fields[c])
-                    ),
-                )
-            })?;
-            if !x.is_finite() {
-                return Err(InputError::new(
-                    file,
-                    format!("row {row}"),
-                    format!("column `{}`: {x} is not finite", names[c]),
-                ));
-            }
-            if c >= 2 && x < 0.0 {
-                return Err(InputError::new(
-                    file,
-                    format!("row {row}"),
-                    format!(
-                        "column `{}`: width {x} is negative; allowed: >= 0 m",
-                        names[c]
-                    ),
-                ));
-            }
-            v[c] = x;
-        }
-        // Drop exact repeats of the previous point (zero-length segments).
-        if let Some(last) = xy.last()
-            && *last == [v[0], v[1]]
-        {
-            continue;
-        }
-        xy.push([v[0], v[1]]);
-        if ncols >= 4 {
-            widths.push([v[3], v[2]]);
-        }
-        rows.push(row);
+        v[c] = x;
     }
-    if xy.len() >= 2 && xy[0] == xy[xy.len() - 1] {
-        // The last point repeats the first: closed, drop the repeat.
-        xy.pop();
-        rows.pop();
-        if ncols >= 4 {
-            widths.pop();
-        }
-    }
-    if xy.len() < 3 {
-        return Err(InputError::new(
-            file,
-            "rows",
-            format!("{} distinct points; a track needs at least 3", xy.len()),
-        ));
-    }
-    // Closed when the gap from the last point back to the first is no more
-    // than three typical point spacings.
-    let mut spacing: Vec<f64> = xy
-        .windows(2)
-        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-        .collect();
-    spacing.sort_by(f64::total_cmp);
-    let median = spacing[spacing.len() / 2];
-    let (a, b) = (xy[0], xy[xy.len() - 1]);
-    let closed = (a[0] - b[0]).hypot(a[1] - b[1]) <= 3.0 * median.max(1e-9);
-    // Bound the work of the smoothing (a sample every metre) first.
-    checks::check_length(file, "rows", geometry::polyline_length(&xy, closed))?;
-    if closed {
-        checks::check_closed_spread(file, "rows", &xy)?;
-    }
+    Ok(v)
+}
+
+/// The line's shape checks: no outlier point, no crossing that is not a
+/// bridge, no reversal. Returns the bridges.
+fn check_shape(
+    file: &str,
+    xy: &[[f64; 2]],
+    rows: &[usize],
+    closed: bool,
+    median: f64,
+) -> Result<usize, InputError> {
     if let Some(i) = find_outlier(&xy, closed, median) {
         let n = xy.len();
         let d = |a: usize, b: usize| (xy[a][0] - xy[b][0]).hypot(xy[a][1] - xy[b][1]);
@@ -235,12 +196,74 @@ pub fn parse(file: &str, text: &str, ncols: usize) -> Result<Points, InputError>
             ),
         ));
     }
+    Ok(crossings.bridges)
+}
+
+/// Parse a TUM CSV: `ncols` = 2 (racing line) or 4 (centreline with widths
+/// right, left).
+pub fn parse(file: &str, text: &str, ncols: usize) -> Result<Points, InputError> {
+    let mut xy = Vec::new();
+    let mut widths = Vec::new();
+    let mut rows = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        let row = k + 1;
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        if xy.len() >= checks::MAX_TRACK_POINTS {
+            checks::check_points(file, xy.len() + 1)?;
+        }
+        let v = parse_row(file, row, line, ncols)?;
+        // Drop exact repeats of the previous point (zero-length segments).
+        if let Some(last) = xy.last()
+            && *last == [v[0], v[1]]
+        {
+            continue;
+        }
+        xy.push([v[0], v[1]]);
+        if ncols >= 4 {
+            widths.push([v[3], v[2]]);
+        }
+        rows.push(row);
+    }
+    if xy.len() >= 2 && xy[0] == xy[xy.len() - 1] {
+        // The last point repeats the first: closed, drop the repeat.
+        xy.pop();
+        rows.pop();
+        if ncols >= 4 {
+            widths.pop();
+        }
+    }
+    if xy.len() < 3 {
+        return Err(InputError::new(
+            file,
+            "rows",
+            format!("{} distinct points; a track needs at least 3", xy.len()),
+        ));
+    }
+    // Closed when the gap from the last point back to the first is no more
+    // than three typical point spacings.
+    let mut spacing: Vec<f64> = xy
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .collect();
+    spacing.sort_by(f64::total_cmp);
+    let median = spacing[spacing.len() / 2];
+    let (a, b) = (xy[0], xy[xy.len() - 1]);
+    let closed = (a[0] - b[0]).hypot(a[1] - b[1]) <= 3.0 * median.max(1e-9);
+    // Bound the work of the smoothing (a sample every metre) first.
+    checks::check_length(file, "rows", geometry::polyline_length(&xy, closed))?;
+    if closed {
+        checks::check_closed_spread(file, "rows", &xy)?;
+    }
+    let bridges = check_shape(file, &xy, &rows, closed, median)?;
     Ok(Points {
         xy,
         widths: (ncols >= 4).then_some(widths),
         rows,
         closed,
-        bridges: crossings.bridges,
+        bridges,
     })
 }
 
