@@ -173,21 +173,31 @@ fn header_choice(
         })
 }
 
-/// Parse an OpenLAP logged-data CSV into its header and samples (SI
-/// units), with every cell checked; the channels' physical rates are not
-/// (see [`import_with`]).
-pub fn parse(file: &str, text: &str) -> Result<Logged, InputError> {
-    const COLS: [&str; 8] = [
-        "Distance",
-        "Speed",
-        "Yaw Velocity",
-        "Lateral Acceleration",
-        "Elevation",
-        "Banking",
-        "Grip Factor",
-        "Sector",
-    ];
-    let lines: Vec<&str> = text.lines().collect();
+/// The channels of an OpenLAP CSV, in order.
+const COLS: [&str; 8] = [
+    "Distance",
+    "Speed",
+    "Yaw Velocity",
+    "Lateral Acceleration",
+    "Elevation",
+    "Banking",
+    "Grip Factor",
+    "Sector",
+];
+
+/// The key rows above the channel row, and where the channel row is.
+struct Header {
+    name: Option<String>,
+    closed: Option<bool>,
+    mirror: bool,
+    frequency_hz: Option<f64>,
+    /// Index of the `Distance,Speed,...` row.
+    channel_row: usize,
+}
+
+/// Read the key rows (`Name`, `Config`, `Mirror`, `Export Frequency`) up to
+/// the channel row.
+fn parse_header(file: &str, lines: &[&str]) -> Result<Header, InputError> {
     let mut name = None;
     let mut closed = None;
     let mut mirror = false;
@@ -229,13 +239,112 @@ pub fn parse(file: &str, text: &str) -> Result<Logged, InputError> {
             _ => {}
         }
     }
-    let Some(h) = header_row else {
+    let Some(channel_row) = header_row else {
         return Err(InputError::new(
             file,
             "header",
             "no channel row `Distance,Speed,Yaw Velocity,...` found",
         ));
     };
+    Ok(Header {
+        name,
+        closed,
+        mirror,
+        frequency_hz,
+        channel_row,
+    })
+}
+
+/// One data row's sample in SI units (`scale` per channel): numbers,
+/// finite, speed not negative, grip in range, distance not decreasing
+/// from `last_s`.
+fn sample_row(
+    file: &str,
+    row: usize,
+    f: &[&str],
+    scale: &[f64; 8],
+    last_s: Option<f64>,
+) -> Result<Sample, InputError> {
+    let mut v = [0.0f64; 8];
+    for c in 0..8 {
+        let cell = f.get(c).copied().unwrap_or("");
+        let x: f64 = if cell.is_empty() && c >= 5 {
+            // Optional channels default to flat, full grip, one sector.
+            [0.0, 1.0, 1.0][c - 5]
+        } else {
+            cell.parse().map_err(|_| {
+                InputError::new(
+                    file,
+                    format!("row {row}"),
+                    format!(
+                        "column `{}`: `{}` is not a number",
+                        COLS[c],
+                        crate::error::quote(cell)
+                    ),
+                )
+            })?
+        };
+        if !x.is_finite() {
+            return Err(InputError::new(
+                file,
+                format!("row {row}"),
+                format!("column `{}`: {x} is not finite", COLS[c]),
+            ));
+        }
+        v[c] = x * scale[c];
+    }
+    if v[1] < 0.0 {
+        return Err(InputError::new(
+            file,
+            format!("row {row}"),
+            format!(
+                "column `Speed`: {} is negative; allowed: >= 0",
+                crate::error::quote(f[1])
+            ),
+        ));
+    }
+    if !(0.1..=3.0).contains(&v[6]) {
+        return Err(InputError::new(
+            file,
+            format!("row {row}"),
+            format!(
+                "column `Grip Factor`: {} is out of range; allowed: [0.1, 3]",
+                crate::error::quote(f[6])
+            ),
+        ));
+    }
+    if let Some(last) = last_s
+        && v[0] < last
+    {
+        return Err(InputError::new(
+            file,
+            format!("row {row}"),
+            format!(
+                "column `Distance`: {} is less than on the row before; distance must not decrease",
+                crate::error::quote(f[0])
+            ),
+        ));
+    }
+    Ok(Sample {
+        row,
+        s: v[0],
+        v: v[1],
+        r: v[2],
+        ay: v[3],
+        z: v[4],
+        bank: v[5],
+        grip: v[6],
+        sector: v[7].round() as i64,
+    })
+}
+
+/// Parse an OpenLAP logged-data CSV into its header and samples (SI
+/// units), with every cell checked; the channels' physical rates are not
+/// (see [`import_with`]).
+pub fn parse(file: &str, text: &str) -> Result<Logged, InputError> {
+    let lines: Vec<&str> = text.lines().collect();
+    let head = parse_header(file, &lines)?;
+    let h = head.channel_row;
     let hdr: Vec<&str> = lines[h].split(',').map(str::trim).collect();
     for (c, want) in COLS.iter().enumerate() {
         if hdr.get(c) != Some(want) {
@@ -265,80 +374,11 @@ pub fn parse(file: &str, text: &str) -> Result<Logged, InputError> {
         if f.iter().all(|s| s.is_empty()) {
             continue;
         }
-        let mut v = [0.0f64; 8];
-        for c in 0..8 {
-            let cell = f.get(c).copied().unwrap_or("");
-            let x: f64 = if cell.is_empty() && c >= 5 {
-                // Optional channels default to flat, full grip, one sector.
-                [0.0, 1.0, 1.0][c - 5]
-            } else {
-                cell.parse().map_err(|_| {
-                    InputError::new(
-                        file,
-                        format!("row {row}"),
-                        format!(
-                            "column `{}`: `{}` is not a number",
-                            COLS[c],
-                            crate::error::quote(cell)
-                        ),
-                    )
-                })?
-            };
-            if !x.is_finite() {
-                return Err(InputError::new(
-                    file,
-                    format!("row {row}"),
-                    format!("column `{}`: {x} is not finite", COLS[c]),
-                ));
-            }
-            v[c] = x * scale[c];
-        }
-        if v[1] < 0.0 {
-            return Err(InputError::new(
-                file,
-                format!("row {row}"),
-                format!(
-                    "column `Speed`: {} is negative; allowed: >= 0",
-                    crate::error::quote(f[1])
-                ),
-            ));
-        }
-        if !(0.1..=3.0).contains(&v[6]) {
-            return Err(InputError::new(
-                file,
-                format!("row {row}"),
-                format!(
-                    "column `Grip Factor`: {} is out of range; allowed: [0.1, 3]",
-                    crate::error::quote(f[6])
-                ),
-            ));
-        }
-        if let Some(last) = samples.last()
-            && v[0] < last.s
-        {
-            return Err(InputError::new(
-                file,
-                format!("row {row}"),
-                format!(
-                    "column `Distance`: {} is less than on the row before; distance must not decrease",
-                    crate::error::quote(f[0])
-                ),
-            ));
-        }
+        let sample = sample_row(file, row, &f, &scale, samples.last().map(|s| s.s))?;
         if samples.len() >= checks::MAX_TRACK_POINTS {
             checks::check_points(file, samples.len() + 1)?;
         }
-        samples.push(Sample {
-            row,
-            s: v[0],
-            v: v[1],
-            r: v[2],
-            ay: v[3],
-            z: v[4],
-            bank: v[5],
-            grip: v[6],
-            sector: v[7].round() as i64,
-        });
+        samples.push(sample);
     }
     if samples.len() < 3 {
         return Err(InputError::new(
@@ -348,13 +388,128 @@ pub fn parse(file: &str, text: &str) -> Result<Logged, InputError> {
         ));
     }
     Ok(Logged {
-        name: name.unwrap_or_else(|| "OpenLAP track".to_string()),
-        closed: closed.unwrap_or(true),
-        mirror,
-        frequency_hz,
+        name: head.name.unwrap_or_else(|| "OpenLAP track".to_string()),
+        closed: head.closed.unwrap_or(true),
+        mirror: head.mirror,
+        frequency_hz: head.frequency_hz,
         samples,
         scale,
     })
+}
+
+/// Curvature on the grid `j ds` (`count` points) from the samples at
+/// distances `pos`: a Gaussian-weighted ratio (kernel
+/// [`CURVATURE_SIGMA_M`]) of yaw rate to speed or of lateral acceleration
+/// to speed squared, `sign` -1 for a mirrored log; NaN where no sample is
+/// within reach.
+#[allow(clippy::too_many_arguments)]
+fn kernel_curvature(
+    samples: &[Sample],
+    pos: &[f64],
+    source: CurvatureSource,
+    closed: bool,
+    length: f64,
+    ds: f64,
+    count: usize,
+    sign: f64,
+) -> Vec<f64> {
+    let sigma = CURVATURE_SIGMA_M;
+    let reach = 3.0 * sigma;
+    // Index range of samples within `reach` of `s` (with wrap-around for
+    // closed laps handled by evaluating the shifted copies).
+    let mut kappa = vec![0.0; count];
+    for (j, kap) in kappa.iter_mut().enumerate() {
+        let s = j as f64 * ds;
+        let (mut num, mut den, mut wsum) = (0.0, 0.0, 0.0);
+        let shifts: &[f64] = if closed { &[-1.0, 0.0, 1.0] } else { &[0.0] };
+        for &sh in shifts {
+            let centre = s - sh * length;
+            let a = pos.partition_point(|&p| p < centre - reach);
+            let b = pos.partition_point(|&p| p <= centre + reach);
+            for i in a..b {
+                let d = pos[i] - centre;
+                let w = (-0.5 * (d / sigma).powi(2)).exp();
+                let p = &samples[i];
+                match source {
+                    CurvatureSource::YawRate => {
+                        num += w * p.r;
+                        den += w * p.v;
+                    }
+                    CurvatureSource::LateralAccel => {
+                        num += w * p.ay;
+                        den += w * p.v * p.v;
+                    }
+                }
+                wsum += w;
+            }
+        }
+        let floor = match source {
+            CurvatureSource::YawRate => SPEED_FLOOR_MPS,
+            CurvatureSource::LateralAccel => SPEED_FLOOR_MPS * SPEED_FLOOR_MPS,
+        };
+        *kap = if wsum > 0.0 {
+            sign * num / den.max(wsum * floor)
+        } else {
+            f64::NAN
+        };
+    }
+    kappa
+}
+
+/// A channel `get` at distance `s`, linear between the samples at `pos`.
+fn interp_at(samples: &[Sample], pos: &[f64], get: &dyn Fn(&Sample) -> f64, s: f64) -> f64 {
+    let i = pos.partition_point(|&p| p <= s);
+    if i == 0 {
+        return get(&samples[0]);
+    }
+    if i >= pos.len() {
+        return get(&samples[pos.len() - 1]);
+    }
+    let (p0, p1) = (pos[i - 1], pos[i]);
+    let f = if p1 > p0 { (s - p0) / (p1 - p0) } else { 0.0 };
+    get(&samples[i - 1]) + f * (get(&samples[i]) - get(&samples[i - 1]))
+}
+
+/// Each station's elevation (`z` on the grid `ds`), grade (central
+/// differences; one-sided at a closed lap's wrap, where a log's elevation
+/// need not close), banking and grip.
+fn set_road(
+    t: &mut Track,
+    z: &[f64],
+    ds: f64,
+    closed: bool,
+    interp: &dyn Fn(&dyn Fn(&Sample) -> f64, f64) -> f64,
+) {
+    let n = t.stations.len();
+    for j in 0..n {
+        let st: &mut Station = &mut t.stations[j];
+        let s = st.s_m;
+        st.z_m = z[j];
+        let (a, b) = if closed {
+            ((j + n - 1) % n, (j + 1) % n)
+        } else {
+            (j.saturating_sub(1), (j + 1).min(n - 1))
+        };
+        let span = if closed {
+            2.0 * ds
+        } else {
+            (b - a) as f64 * ds
+        };
+        let mut dz = z[b] - z[a];
+        if closed && n > 2 && (j == 0 || j == n - 1) {
+            // Wrap: the lap's elevation need not close exactly in a log.
+            dz = if j == 0 {
+                z[1] - z[0]
+            } else {
+                z[n - 1] - z[n - 2]
+            };
+            st.grade = dz / ds;
+        } else {
+            st.grade = if span > 0.0 { dz / span } else { 0.0 };
+        }
+        st.banking_rad = interp(&|p| p.bank, s);
+        st.grip_factor = interp(&|p| p.grip, s);
+    }
 }
 
 /// Import an OpenLAP logged-data CSV. With `despike`, single-sample
@@ -399,63 +554,13 @@ pub fn import_with(
     let ds = length / nseg as f64;
     let count = if closed { nseg } else { nseg + 1 };
     let sign = if mirror { -1.0 } else { 1.0 };
-    let sigma = CURVATURE_SIGMA_M;
-    let reach = 3.0 * sigma;
     let pos = pos_axis;
-    // Index range of samples within `reach` of `s` (with wrap-around for
-    // closed laps handled by evaluating the shifted copies).
-    let mut kappa = vec![0.0; count];
-    for (j, kap) in kappa.iter_mut().enumerate() {
-        let s = j as f64 * ds;
-        let (mut num, mut den, mut wsum) = (0.0, 0.0, 0.0);
-        let shifts: &[f64] = if closed { &[-1.0, 0.0, 1.0] } else { &[0.0] };
-        for &sh in shifts {
-            let centre = s - sh * length;
-            let a = pos.partition_point(|&p| p < centre - reach);
-            let b = pos.partition_point(|&p| p <= centre + reach);
-            for i in a..b {
-                let d = pos[i] - centre;
-                let w = (-0.5 * (d / sigma).powi(2)).exp();
-                let p = &samples[i];
-                match source {
-                    CurvatureSource::YawRate => {
-                        num += w * p.r;
-                        den += w * p.v;
-                    }
-                    CurvatureSource::LateralAccel => {
-                        num += w * p.ay;
-                        den += w * p.v * p.v;
-                    }
-                }
-                wsum += w;
-            }
-        }
-        let floor = match source {
-            CurvatureSource::YawRate => SPEED_FLOOR_MPS,
-            CurvatureSource::LateralAccel => SPEED_FLOOR_MPS * SPEED_FLOOR_MPS,
-        };
-        *kap = if wsum > 0.0 {
-            sign * num / den.max(wsum * floor)
-        } else {
-            f64::NAN
-        };
-    }
+    let mut kappa = kernel_curvature(&samples, &pos, source, closed, length, ds, count, sign);
     // Grid points no sample reached (gaps wider than the kernel): linear
     // interpolation between known neighbours.
     fill_gaps(&mut kappa);
     // Elevation, banking, grip, sectors by linear interpolation in distance.
-    let interp = |get: &dyn Fn(&Sample) -> f64, s: f64| -> f64 {
-        let i = pos.partition_point(|&p| p <= s);
-        if i == 0 {
-            return get(&samples[0]);
-        }
-        if i >= pos.len() {
-            return get(&samples[pos.len() - 1]);
-        }
-        let (p0, p1) = (pos[i - 1], pos[i]);
-        let f = if p1 > p0 { (s - p0) / (p1 - p0) } else { 0.0 };
-        get(&samples[i - 1]) + f * (get(&samples[i]) - get(&samples[i - 1]))
-    };
+    let interp = |get: &dyn Fn(&Sample) -> f64, s: f64| interp_at(&samples, &pos, get, s);
     let zr: Vec<f64> = (0..count)
         .map(|j| interp(&|p| p.z, j as f64 * ds))
         .collect();
@@ -464,36 +569,7 @@ pub fn import_with(
     t.length_m = length;
     t.source = file.to_string();
     close_drawing(&mut t);
-    let n = t.stations.len();
-    for j in 0..n {
-        let st: &mut Station = &mut t.stations[j];
-        let s = st.s_m;
-        st.z_m = z[j];
-        let (a, b) = if closed {
-            ((j + n - 1) % n, (j + 1) % n)
-        } else {
-            (j.saturating_sub(1), (j + 1).min(n - 1))
-        };
-        let span = if closed {
-            2.0 * ds
-        } else {
-            (b - a) as f64 * ds
-        };
-        let mut dz = z[b] - z[a];
-        if closed && n > 2 && (j == 0 || j == n - 1) {
-            // Wrap: the lap's elevation need not close exactly in a log.
-            dz = if j == 0 {
-                z[1] - z[0]
-            } else {
-                z[n - 1] - z[n - 2]
-            };
-            st.grade = dz / ds;
-        } else {
-            st.grade = if span > 0.0 { dz / span } else { 0.0 };
-        }
-        st.banking_rad = interp(&|p| p.bank, s);
-        st.grip_factor = interp(&|p| p.grip, s);
-    }
+    set_road(&mut t, &z, ds, closed, &interp);
     // Sector boundaries where the sector number changes.
     t.sectors_m = samples
         .windows(2)
