@@ -314,6 +314,85 @@ fn on(session: &Session, q: Q, tt: &[f64]) -> Option<Vec<f64>> {
     Some(resample(&session.t_s, v, tt, q.is_discrete()))
 }
 
+/// Flip the logged yaw rate, lateral and longitudinal acceleration where
+/// their sign convention disagrees with the GPS turn direction (`v psi'`)
+/// or, without GPS, with each other and with `dv/dt`.
+fn fix_signs(
+    v: &[f64],
+    dvdt: &[f64],
+    psi_dot_gps: Option<&Vec<f64>>,
+    yaw: &mut Option<Vec<f64>>,
+    ay: &mut Option<Vec<f64>>,
+    ax: &mut Option<Vec<f64>>,
+) {
+    // Sign conventions, checked against the GPS turn direction and dv/dt.
+    if let Some(pd) = psi_dot_gps {
+        if let Some(r) = yaw.as_mut()
+            && corr(r, pd) < -0.3
+        {
+            r.iter_mut().for_each(|x| *x = -*x);
+        }
+        if let Some(a) = ay.as_mut() {
+            let vpd: Vec<f64> = v.iter().zip(pd).map(|(v, p)| v * p).collect();
+            if corr(a, &vpd) < -0.3 {
+                a.iter_mut().for_each(|x| *x = -*x);
+            }
+        }
+    } else if let (Some(r), Some(a)) = (yaw.as_mut(), ay.as_ref()) {
+        let vr: Vec<f64> = v.iter().zip(r.iter()).map(|(v, r)| v * r).collect();
+        if corr(a, &vr) < -0.3 {
+            r.iter_mut().for_each(|x| *x = -*x);
+        }
+    }
+    if let Some(a) = ax.as_mut()
+        && corr(a, dvdt) < -0.3
+    {
+        a.iter_mut().for_each(|x| *x = -*x);
+    }
+}
+
+/// A header field, trimmed, or `fallback` when it is empty.
+fn display_name(x: &str, fallback: &str) -> String {
+    if x.trim().is_empty() {
+        fallback.to_string()
+    } else {
+        x.trim().to_string()
+    }
+}
+
+/// The lap's path: GPS, else logged x/y, else integrated from the
+/// curvature; marks `Position` in `set` when it was logged.
+fn positions(
+    session: &Session,
+    tt: &[f64],
+    xy_gps: Option<Vec<(f64, f64)>>,
+    s: &[f64],
+    kappa: &[f64],
+    set: &mut ChannelSet,
+) -> Vec<(f64, f64)> {
+    match (xy_gps, on(session, Q::X, tt), on(session, Q::Y, tt)) {
+        (Some(xy), _, _) => {
+            set.insert(Channel::Position);
+            xy
+        }
+        (None, Some(x), Some(y)) => {
+            set.insert(Channel::Position);
+            x.into_iter().zip(y).collect()
+        }
+        _ => integrate_path(s, kappa),
+    }
+}
+
+/// Sector boundaries [m]: the session's split markers inside `span`.
+fn sector_bounds(session: &Session, span: &LapSpan, tt: &[f64], s: &[f64]) -> Vec<f64> {
+    session
+        .split_markers
+        .iter()
+        .filter(|&&m| m > span.start_s && m < span.end_s)
+        .map(|&m| interp_at(tt, s, m))
+        .collect()
+}
+
 /// Build the [`Lap`] of `span`.
 pub fn build_lap(
     session: &Session,
@@ -352,29 +431,7 @@ pub fn build_lap(
     let mut ay = on(session, Q::LatAccel, &tt);
     let mut ax = on(session, Q::LongAccel, &tt);
     // Sign conventions, checked against the GPS turn direction and dv/dt.
-    if let Some(pd) = &psi_dot_gps {
-        if let Some(r) = yaw.as_mut()
-            && corr(r, pd) < -0.3
-        {
-            r.iter_mut().for_each(|x| *x = -*x);
-        }
-        if let Some(a) = ay.as_mut() {
-            let vpd: Vec<f64> = v.iter().zip(pd).map(|(v, p)| v * p).collect();
-            if corr(a, &vpd) < -0.3 {
-                a.iter_mut().for_each(|x| *x = -*x);
-            }
-        }
-    } else if let (Some(r), Some(a)) = (yaw.as_mut(), ay.as_ref()) {
-        let vr: Vec<f64> = v.iter().zip(r.iter()).map(|(v, r)| v * r).collect();
-        if corr(a, &vr) < -0.3 {
-            r.iter_mut().for_each(|x| *x = -*x);
-        }
-    }
-    if let Some(a) = ax.as_mut()
-        && corr(a, &dvdt) < -0.3
-    {
-        a.iter_mut().for_each(|x| *x = -*x);
-    }
+    fix_signs(&v, &dvdt, psi_dot_gps.as_ref(), &mut yaw, &mut ay, &mut ax);
     let kappa = match on(session, Q::Curvature, &tt) {
         Some(k) => k,
         None => curvature(session, span, opts, &s, &v, &yaw, &ay, &psi_dot_gps)?,
@@ -384,17 +441,7 @@ pub fn build_lap(
     set.insert(Channel::LongAccel);
     let ay = ay.unwrap_or_else(|| v.iter().zip(&kappa).map(|(v, k)| v * v * k).collect());
     set.insert(Channel::LatAccel);
-    let xy = match (xy_gps, on(session, Q::X, &tt), on(session, Q::Y, &tt)) {
-        (Some(xy), _, _) => {
-            set.insert(Channel::Position);
-            xy
-        }
-        (None, Some(x), Some(y)) => {
-            set.insert(Channel::Position);
-            x.into_iter().zip(y).collect()
-        }
-        _ => integrate_path(&s, &kappa),
-    };
+    let xy = positions(session, &tt, xy_gps, &s, &kappa, &mut set);
     let mut opt = |q: Q, c: Channel| -> Vec<f64> {
         match on(session, q, &tt) {
             Some(x) => {
@@ -454,26 +501,14 @@ pub fn build_lap(
             alpha_r_peak_deg: f64::NAN,
         })
         .collect();
-    let sector_bounds_m: Vec<f64> = session
-        .split_markers
-        .iter()
-        .filter(|&&m| m > span.start_s && m < span.end_s)
-        .map(|&m| interp_at(&tt, &s, m))
-        .collect();
-    let name = |x: &str, fallback: &str| {
-        if x.trim().is_empty() {
-            fallback.to_string()
-        } else {
-            x.trim().to_string()
-        }
-    };
+    let sector_bounds_m = sector_bounds(session, span, &tt, &s);
     let mut lap = Lap {
         source: LapSource::Recorded {
             file: file.clone(),
             channels: set,
         },
-        car_name: name(&session.meta.vehicle, "recorded car"),
-        track_name: name(&session.meta.venue, "recorded track"),
+        car_name: display_name(&session.meta.vehicle, "recorded car"),
+        track_name: display_name(&session.meta.venue, "recorded track"),
         closed: span.complete,
         distance_m: distance,
         lap_time_s: span.lap_time_s(),
