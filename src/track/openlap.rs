@@ -470,16 +470,13 @@ fn interp_at(samples: &[Sample], pos: &[f64], get: &dyn Fn(&Sample) -> f64, s: f
     get(&samples[i - 1]) + f * (get(&samples[i]) - get(&samples[i - 1]))
 }
 
+/// A channel of the samples at a distance: `interp(get, s)`.
+type Interp<'a> = dyn Fn(&dyn Fn(&Sample) -> f64, f64) -> f64 + 'a;
+
 /// Each station's elevation (`z` on the grid `ds`), grade (central
 /// differences; one-sided at a closed lap's wrap, where a log's elevation
 /// need not close), banking and grip.
-fn set_road(
-    t: &mut Track,
-    z: &[f64],
-    ds: f64,
-    closed: bool,
-    interp: &dyn Fn(&dyn Fn(&Sample) -> f64, f64) -> f64,
-) {
+fn set_road(t: &mut Track, z: &[f64], ds: f64, closed: bool, interp: &Interp) {
     let n = t.stations.len();
     for j in 0..n {
         let st: &mut Station = &mut t.stations[j];

@@ -152,7 +152,7 @@ fn check_shape(
     closed: bool,
     median: f64,
 ) -> Result<usize, InputError> {
-    if let Some(i) = find_outlier(&xy, closed, median) {
+    if let Some(i) = find_outlier(xy, closed, median) {
         let n = xy.len();
         let d = |a: usize, b: usize| (xy[a][0] - xy[b][0]).hypot(xy[a][1] - xy[b][1]);
         let near = if i == 0 {
@@ -172,7 +172,7 @@ fn check_shape(
             ),
         ));
     }
-    let crossings = checks::crossings(file, &xy, closed)?;
+    let crossings = checks::crossings(file, xy, closed)?;
     if let Some((i, j)) = crossings.bad {
         let n = xy.len();
         return Err(InputError::new(
@@ -186,7 +186,7 @@ fn check_shape(
             ),
         ));
     }
-    if let Some(i) = find_reversal(&xy, closed) {
+    if let Some(i) = find_reversal(xy, closed) {
         return Err(InputError::new(
             file,
             format!("row {}", rows[i]),
