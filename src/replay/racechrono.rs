@@ -13,10 +13,9 @@ use super::simple::{lines_with_offsets, numeric_columns, split_line};
 use super::{Format, Q, RawChannel, RawLog};
 use crate::InputError;
 
-pub fn read(file: &str, text: &str) -> Result<RawLog, InputError> {
-    let lines = lines_with_offsets(text);
-    let mut raw = RawLog::new(Format::RaceChrono);
-    raw.meta.logger = "RaceChrono".into();
+/// The preamble's key/value rows into `raw.meta`; returns the index of
+/// the channel-name row (or `lines.len()` when there is none).
+fn read_preamble(lines: &[(usize, &str)], raw: &mut RawLog) -> usize {
     let mut k = 0;
     while k < lines.len() {
         let l = lines[k].1;
@@ -49,6 +48,69 @@ pub fn read(file: &str, text: &str) -> Result<RawLog, InputError> {
         }
         k += 1;
     }
+    k
+}
+
+/// The quantities apex reads from a RaceChrono log, by channel name.
+const WANTED: &[(&str, Q)] = &[
+    ("speed", Q::Speed),
+    ("lateral_acc", Q::LatAccel),
+    ("longitudinal_acc", Q::LongAccel),
+    ("latitude", Q::Latitude),
+    ("longitude", Q::Longitude),
+    ("distance_traveled", Q::Distance),
+    ("lap_number", Q::LapNumber),
+    ("rpm", Q::Rpm),
+    ("engine_rpm", Q::Rpm),
+    ("throttle_pos", Q::Throttle),
+    ("accelerator_pos", Q::Throttle),
+    ("brake_pos", Q::Brake),
+    ("steering_angle", Q::Steering),
+    ("gear", Q::Gear),
+];
+
+/// For each of [`WANTED`], the column that gives it: the GPS source
+/// first, then a calculated one, then any.
+fn preferred_columns(
+    names: &[String],
+    sources: &[String],
+    cols: &[(Vec<f64>, Vec<f64>)],
+    time_col: usize,
+) -> Vec<Option<(usize, usize)>> {
+    let wanted = WANTED;
+    let rank = |src: &str| -> usize {
+        let s = src.to_ascii_lowercase();
+        if s.contains("gps") {
+            0
+        } else if s.contains("calc") {
+            1
+        } else if s.is_empty() {
+            2
+        } else {
+            3
+        }
+    };
+    let mut best: Vec<Option<(usize, usize)>> = vec![None; wanted.len()];
+    for (i, n) in names.iter().enumerate() {
+        if i == time_col || cols[i].0.is_empty() {
+            continue;
+        }
+        if let Some(w) = wanted.iter().position(|(name, _)| name == n) {
+            let r = rank(sources.get(i).map(String::as_str).unwrap_or(""));
+            if best[w].is_none_or(|(_, br)| r < br) {
+                best[w] = Some((i, r));
+            }
+        }
+    }
+    best
+}
+
+/// Read a RaceChrono v3 CSV export.
+pub fn read(file: &str, text: &str) -> Result<RawLog, InputError> {
+    let lines = lines_with_offsets(text);
+    let mut raw = RawLog::new(Format::RaceChrono);
+    raw.meta.logger = "RaceChrono".into();
+    let k = read_preamble(&lines, &mut raw);
     if k + 2 >= lines.len() {
         return Err(InputError::new(
             file,
@@ -88,46 +150,8 @@ pub fn read(file: &str, text: &str) -> Result<RawLog, InputError> {
         .filter_map(|c| c.0.first())
         .copied()
         .fold(f64::INFINITY, f64::min);
-    let wanted: &[(&str, Q)] = &[
-        ("speed", Q::Speed),
-        ("lateral_acc", Q::LatAccel),
-        ("longitudinal_acc", Q::LongAccel),
-        ("latitude", Q::Latitude),
-        ("longitude", Q::Longitude),
-        ("distance_traveled", Q::Distance),
-        ("lap_number", Q::LapNumber),
-        ("rpm", Q::Rpm),
-        ("engine_rpm", Q::Rpm),
-        ("throttle_pos", Q::Throttle),
-        ("accelerator_pos", Q::Throttle),
-        ("brake_pos", Q::Brake),
-        ("steering_angle", Q::Steering),
-        ("gear", Q::Gear),
-    ];
-    let rank = |src: &str| -> usize {
-        let s = src.to_ascii_lowercase();
-        if s.contains("gps") {
-            0
-        } else if s.contains("calc") {
-            1
-        } else if s.is_empty() {
-            2
-        } else {
-            3
-        }
-    };
-    let mut best: Vec<Option<(usize, usize)>> = vec![None; wanted.len()];
-    for (i, n) in names.iter().enumerate() {
-        if i == time_col || cols[i].0.is_empty() {
-            continue;
-        }
-        if let Some(w) = wanted.iter().position(|(name, _)| name == n) {
-            let r = rank(sources.get(i).map(String::as_str).unwrap_or(""));
-            if best[w].is_none_or(|(_, br)| r < br) {
-                best[w] = Some((i, r));
-            }
-        }
-    }
+    let best = preferred_columns(&names, &sources, &cols, time_col);
+    let wanted = WANTED;
     for (i, (t, v)) in cols.into_iter().enumerate() {
         if i == time_col || t.is_empty() {
             continue;

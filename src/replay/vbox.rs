@@ -36,9 +36,18 @@ fn clock(x: f64) -> f64 {
     h * 3600.0 + m * 60.0 + (x - h * 10000.0 - m * 100.0)
 }
 
-pub fn read(file: &str, text: &str) -> Result<RawLog, InputError> {
-    let mut raw = RawLog::new(Format::Vbox);
-    raw.meta.logger = "Racelogic VBOX".into();
+/// The sections of a `.vbo` file that hold data: header names, units,
+/// column names and the data rows (line number, text).
+struct Sections<'a> {
+    header: Vec<String>,
+    units: Vec<String>,
+    columns: Vec<String>,
+    rows: Vec<(usize, &'a str)>,
+}
+
+/// Split the file into its `[sections]`; the preamble's date, the comments
+/// and the start/finish line go straight into `raw`.
+fn sections<'a>(text: &'a str, raw: &mut RawLog) -> Sections<'a> {
     let mut section = String::new();
     let mut header: Vec<String> = Vec::new();
     let mut units: Vec<String> = Vec::new();
@@ -90,23 +99,23 @@ pub fn read(file: &str, text: &str) -> Result<RawLog, InputError> {
             _ => {}
         }
     }
-    if header.is_empty() && columns.is_empty() {
-        return Err(InputError::new(
-            file,
-            "[header]",
-            "no [header] or [column names] section",
-        ));
+    Sections {
+        header,
+        units,
+        columns,
+        rows,
     }
-    let names: Vec<String> = if header.len() == columns.len() || columns.is_empty() {
-        header.clone()
-    } else {
-        columns.iter().map(|c| c.to_ascii_lowercase()).collect()
-    };
+}
+
+/// The data rows as numbers: the time of day (continued past midnight) and
+/// one column per channel.
+fn data_columns(
+    file: &str,
+    rows: Vec<(usize, &str)>,
+    names: &[String],
+    time_col: usize,
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), InputError> {
     let n = names.len();
-    let time_col = names
-        .iter()
-        .position(|h| h == "time")
-        .ok_or_else(|| InputError::new(file, "[header]", "no `time` channel"))?;
     let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(rows.len()); n];
     let mut t: Vec<f64> = Vec::with_capacity(rows.len());
     let mut day = 0.0;
@@ -141,6 +150,36 @@ pub fn read(file: &str, text: &str) -> Result<RawLog, InputError> {
             cols[k].push(v);
         }
     }
+    Ok((t, cols))
+}
+
+/// Read a Racelogic VBOX `.vbo` file.
+pub fn read(file: &str, text: &str) -> Result<RawLog, InputError> {
+    let mut raw = RawLog::new(Format::Vbox);
+    raw.meta.logger = "Racelogic VBOX".into();
+    let Sections {
+        header,
+        units,
+        columns,
+        rows,
+    } = sections(text, &mut raw);
+    if header.is_empty() && columns.is_empty() {
+        return Err(InputError::new(
+            file,
+            "[header]",
+            "no [header] or [column names] section",
+        ));
+    }
+    let names: Vec<String> = if header.len() == columns.len() || columns.is_empty() {
+        header.clone()
+    } else {
+        columns.iter().map(|c| c.to_ascii_lowercase()).collect()
+    };
+    let time_col = names
+        .iter()
+        .position(|h| h == "time")
+        .ok_or_else(|| InputError::new(file, "[header]", "no `time` channel"))?;
+    let (t, mut cols) = data_columns(file, rows, &names, time_col)?;
     let t0 = t.first().copied().unwrap_or(0.0);
     let t: Vec<f64> = t.iter().map(|x| x - t0).collect();
     let mut next_unit = 0;
