@@ -21,6 +21,7 @@
 //! checked against the edges like the minimum-curvature line, with the
 //! same tightening and re-solves.
 
+pub mod overlay;
 pub mod probe;
 pub mod sensitivity;
 
