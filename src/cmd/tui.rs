@@ -4,6 +4,7 @@
 use super::{CarArgs, TrackArgs, load_car};
 use crate::Error;
 use crate::sim::SimOptions;
+use crate::tui::lines::LineSource;
 use crate::tui::{App, headless_paced, run_terminal};
 
 /// `apex tui` as given on the command line.
@@ -28,6 +29,9 @@ pub struct TuiCommand {
     /// In --headless mode, draw one frame every 33 ms of wall time as the live trainer does (default: as fast as possible)
     #[arg(long, requires = "headless")]
     pub realtime: bool,
+    /// Open the racing-line overlay on the map (key L): the driven, minimum-curvature and minimum-time lines; in --headless mode the lines are computed before the frames are drawn
+    #[arg(long)]
+    pub lines: bool,
 }
 
 impl Default for TuiCommand {
@@ -40,6 +44,7 @@ impl Default for TuiCommand {
             size: (120, 40),
             stats: false,
             realtime: false,
+            lines: false,
         }
     }
 }
@@ -62,11 +67,34 @@ pub fn parse_size(text: &str) -> Result<(u16, u16), crate::InputError> {
     Ok((w, h))
 }
 
-/// Load the car and track of `cmd` into an App.
+/// Longest wait for the racing lines in --headless mode.
+pub const HEADLESS_LINES_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(300);
+
+/// Load the car and track of `cmd` into an App, its racing lines (`L`)
+/// computed through the line cache as `apex track line` does.
 pub fn load_app(cmd: &TuiCommand) -> Result<App, Error> {
     let (spec, car) = load_car(&cmd.car)?;
     let track = cmd.track.load(&car)?;
-    App::new(spec, track, SimOptions::default())
+    let opts = SimOptions::default();
+    let mut app = App::new(spec, track, opts)?;
+    app.set_line_source(line_source(cmd.track.track.clone(), opts));
+    Ok(app)
+}
+
+/// The trainer's racing lines for a car: [`super::track::racing_line`] on
+/// the track file (its corridor: a TUM centreline's own, an apex track's
+/// widths), the default margin, the laps at the trainer's step and solver;
+/// minimum-time lines go through the line cache.
+pub fn line_source(track: Option<std::path::PathBuf>, opts: SimOptions) -> LineSource {
+    LineSource::new(move |car, kind| {
+        let req = super::track::LineRequest {
+            kind,
+            margin_m: crate::track::tum::MARGIN_M,
+            step_m: opts.step_m,
+            mode: opts.mode,
+        };
+        super::track::racing_line(track.as_deref(), car, &req).map_err(|e| e.to_string())
+    })
 }
 
 /// Run `apex tui`: the text to print when it ends (the headless frame
@@ -82,6 +110,12 @@ pub fn run(cmd: &TuiCommand) -> Result<String, Error> {
         .into());
     }
     let mut app = load_app(cmd)?;
+    if cmd.lines {
+        app.toggle_lines();
+        if cmd.headless {
+            app.wait_lines(HEADLESS_LINES_TIMEOUT);
+        }
+    }
     let mut out = String::new();
     if cmd.headless {
         out = headless_paced(&mut app, cmd.frames, cmd.size, cmd.realtime)?;

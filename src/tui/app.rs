@@ -237,6 +237,9 @@ pub struct App {
     pub cache: RefCell<RenderCache>,
     /// The transient-handling screen (`y`), when open.
     pub manoeuvre: Option<super::manoeuvre::ManoeuvreScreen>,
+    /// The map's racing-line overlay (`L`) and what its panel draws.
+    pub lines: super::lines::LineOverlay,
+    pub lines_view: super::lines::LinesView,
 }
 
 impl App {
@@ -278,6 +281,9 @@ impl App {
         editable: bool,
     ) -> App {
         let model = VehicleModel::new(&car);
+        let source =
+            super::lines::LineSource::in_process(&track, sim_opts, crate::track::tum::MARGIN_M);
+        let lines = super::lines::LineOverlay::new(Some(source), &car);
         let mut app = App {
             theme: Theme::from_env(),
             spec_file: spec.clone(),
@@ -324,6 +330,8 @@ impl App {
             save_dir: PathBuf::from("."),
             cache: RefCell::new(RenderCache::default()),
             manoeuvre: None,
+            lines,
+            lines_view: Default::default(),
         };
         app.refresh_laps();
         app.refresh_setup_rows();
@@ -351,6 +359,7 @@ impl App {
                 if self.study_view.poll() {
                     self.status = format!("study of {} done", self.study_view.key);
                 }
+                self.poll_lines();
                 self.age_status(dt.as_secs_f64());
                 self.sync_idx();
             }
@@ -447,6 +456,7 @@ impl App {
             KeyCode::Char('+') | KeyCode::Char('=') => self.playback.faster(),
             KeyCode::Char('-') | KeyCode::Char('_') => self.playback.slower(),
             KeyCode::Char('l') => self.playback.looping = !self.playback.looping,
+            KeyCode::Char('L') => self.toggle_lines(),
             KeyCode::Right => {
                 self.playback.scrub(SCRUB_S, lt);
                 self.sync_idx();
@@ -865,12 +875,56 @@ impl App {
         self.spec = spec;
         self.car = car;
         self.lap = lap;
+        self.lines.car_changed(&self.car);
         self.refresh_laps();
         self.idx = self.lap.index_at_distance(s);
         self.playback.t_s = self.lap.samples.get(self.idx).map_or(0.0, |x| x.t_s);
         self.refresh_setup_rows();
         self.refresh_view();
         Ok(())
+    }
+
+    /// `L`: show or hide the racing lines on the map (computed in the
+    /// background the first time for a car, see [`super::lines`]).
+    pub fn toggle_lines(&mut self) {
+        self.lines.toggle(&self.car);
+        self.status = match (self.lines.visible, self.lines.computing()) {
+            (false, _) => "racing lines off".into(),
+            (true, true) => "racing lines: computing the min-time line for this car…".into(),
+            (true, false) => "racing lines on (L hides them)".into(),
+        };
+        self.refresh_lines_view();
+    }
+
+    /// Take what the line computation delivered.
+    fn poll_lines(&mut self) {
+        let generation = self.lines.generation;
+        if let Some(msg) = self.lines.poll() {
+            self.status = msg;
+        }
+        if self.lines.generation != generation {
+            self.refresh_lines_view();
+        }
+    }
+
+    /// Wait for the line computation to finish, at most `timeout`
+    /// (headless rendering and tests; the live trainer polls on ticks).
+    pub fn wait_lines(&mut self, timeout: Duration) {
+        if let Some(msg) = self.lines.wait(timeout) {
+            self.status = msg;
+        }
+        self.refresh_lines_view();
+    }
+
+    /// Use `source` for the racing lines (the launcher's, through the line
+    /// cache); lines already computed are dropped.
+    pub fn set_line_source(&mut self, source: super::lines::LineSource) {
+        self.lines.set_source(source);
+        self.refresh_lines_view();
+    }
+
+    fn refresh_lines_view(&mut self) {
+        self.lines_view = super::lines::LinesView::new(self.lines.lines.as_ref(), &self.lap);
     }
 
     /// Show `lap` against `reference` (a recorded lap, or hand-built laps in
@@ -899,6 +953,7 @@ impl App {
         self.corner_sel = self.corner_sel.min(self.corners.len().saturating_sub(1));
         self.view.gg = gg_range(&self.model, &self.lap);
         self.view.envelope_g.clear();
+        self.refresh_lines_view();
         if self.map_mode_auto {
             self.map_mode = if self.laps_differ() {
                 MapMode::Delta

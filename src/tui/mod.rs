@@ -13,6 +13,7 @@
 pub mod app;
 pub mod coach;
 pub mod data;
+pub mod lines;
 pub mod manoeuvre;
 pub mod params;
 pub mod playback;

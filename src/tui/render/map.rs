@@ -228,6 +228,9 @@ fn draw_line(
 }
 
 pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
+    if app.lines.visible {
+        return super::lines::render(f, app, area);
+    }
     let th = app.theme;
     let title = match app.map_mode {
         MapMode::Speed => " track map: speed (m: limit) ",

@@ -12,6 +12,7 @@ pub mod footer;
 pub mod gg;
 pub mod header;
 pub mod help;
+pub mod lines;
 pub mod manoeuvre;
 pub mod map;
 pub mod quit;
