@@ -32,6 +32,10 @@ use std::time::{Duration, Instant};
 pub const MEMO: usize = 6;
 /// Points of the map's polylines: every this many metres of a 1 m line.
 pub const MAP_STEP_M: f64 = 3.0;
+/// Half the height of the zoomed line map around the car (`z`) [m]: at
+/// 120x40 a braille dot is then about 1.5 m, so lines a metre or two apart
+/// separate and the track's edges show.
+pub const ZOOM_HALF_M: f64 = 30.0;
 /// A maximum offset this close (along the lap) to a corner's apex is
 /// placed at that corner [m].
 pub const CORNER_NEAR_M: f64 = 150.0;
@@ -361,6 +365,8 @@ pub struct MaxOffset {
 /// What the overlay panel draws, built from the lines and the lap.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct LinesView {
+    /// The track's left and right edges (from the corridor; none without).
+    pub edges: [Vec<(f64, f64)>; 2],
     pub driven: Vec<(f64, f64)>,
     pub min_curv: Vec<(f64, f64)>,
     pub min_time: Vec<(f64, f64)>,
@@ -388,6 +394,7 @@ impl LinesView {
             ..LinesView::default()
         };
         if let Some(l) = lines {
+            v.edges = edges(&l.corridor.edges);
             v.min_curv = thin(&l.min_curv.track);
             v.min_curv_lap_s = Some(l.min_curv.lap_time_s);
             if let Some(mt) = &l.min_time {
@@ -431,6 +438,41 @@ fn thin(t: &Track) -> Vec<(f64, f64)> {
         pts.push(first);
     }
     pts
+}
+
+/// The edge polylines: each point moved by its width along the normal of
+/// the edge line (central difference of the points).
+fn edges(e: &crate::track::corridor::Edges) -> [Vec<(f64, f64)>; 2] {
+    let n = e.xy.len();
+    let mut out = [Vec::with_capacity(n + 1), Vec::with_capacity(n + 1)];
+    if n < 2 {
+        return out;
+    }
+    for i in 0..n {
+        let (a, b) = if e.closed {
+            ((i + n - 1) % n, (i + 1) % n)
+        } else {
+            (i.saturating_sub(1), (i + 1).min(n - 1))
+        };
+        let (dx, dy) = (e.xy[b][0] - e.xy[a][0], e.xy[b][1] - e.xy[a][1]);
+        let len = dx.hypot(dy);
+        if len <= 0.0 {
+            continue;
+        }
+        let (nx, ny) = (-dy / len, dx / len);
+        let [wl, wr] = e.widths[i];
+        let p = e.xy[i];
+        out[0].push((p[0] + nx * wl, p[1] + ny * wl));
+        out[1].push((p[0] - nx * wr, p[1] - ny * wr));
+    }
+    if e.closed {
+        for side in &mut out {
+            if let Some(&first) = side.first() {
+                side.push(first);
+            }
+        }
+    }
+    out
 }
 
 fn bounds(lines: &[&Vec<(f64, f64)>]) -> [f64; 4] {

@@ -19,10 +19,10 @@ pub const KEYS: &[(&str, &str)] = &[
     ("p / n", "previous / next corner apex"),
     ("Home  l", "back to the start line; loop on / off"),
     (
-        "m",
-        "map colour: speed / active limit / delta to the reference",
+        "m  L",
+        "map colour: speed / limit / delta; L: racing lines, offset",
     ),
-    ("z", "traces: whole lap / zoom around the car"),
+    ("z", "traces and line map: whole lap / zoom around the car"),
     (
         "c",
         "corner table (↑/↓ jump to a corner's apex, Esc closes)",

@@ -22,7 +22,7 @@
 use super::map::fit_bounds;
 use super::{cache, cell_of, ellipsis, fmt_delta, fmt_time, panel_block};
 use crate::tui::app::App;
-use crate::tui::lines::LinesView;
+use crate::tui::lines::{LinesView, ZOOM_HALF_M};
 use crate::tui::theme::Theme;
 use ratatui::Frame;
 use ratatui::buffer::Buffer;
@@ -57,7 +57,8 @@ pub fn legend(th: &Theme) -> Line<'static> {
     ])
 }
 
-/// The panel title: what it shows and how it stands.
+/// The panel title: what it shows (`z`: zoomed around the car) and how it
+/// stands.
 pub fn title(app: &App) -> String {
     let l = &app.lines;
     let state = if l.stale() {
@@ -69,7 +70,12 @@ pub fn title(app: &App) -> String {
     } else {
         ""
     };
-    format!(" track map: racing lines (L: off){state} ")
+    let zoom = if app.trace_zoom {
+        format!(", ±{ZOOM_HALF_M:.0} m")
+    } else {
+        String::new()
+    };
+    format!(" track map: racing lines{zoom} (L: off){state} ")
 }
 
 /// The text rows under the map (lap times, offset), fitted to `width`.
@@ -99,10 +105,15 @@ pub fn summary(app: &App, width: usize) -> Vec<String> {
         ),
         _ => "min-time --".into(),
     };
-    if width >= driven.len() + mc.len() + mt.len() + 6 {
+    let w = |t: &str| t.chars().count();
+    if width >= w(&driven) + w(&mc) + w(&mt) + 6 {
         rows.push(format!("{driven} · {mc} · {mt}"));
-    } else {
+    } else if width >= w(&driven) + w(&mc) + 3 {
         rows.push(format!("{driven} · {mc}"));
+        rows.push(mt);
+    } else {
+        // Narrow: the driven lap is in the header and the timing panel.
+        rows.push(mc);
         rows.push(mt);
     }
     if let Some(e) = &l.error {
@@ -113,24 +124,58 @@ pub fn summary(app: &App, width: usize) -> Vec<String> {
             Some(c) => format!("{:.0} m (T{c})", m.lap_s_m),
             None => format!("{:.0} m", m.lap_s_m),
         };
-        rows.push(format!(
+        let full = format!(
             "offset max {:.2} m {side} at {at}, mean {:.2} m",
             m.offset_m.abs(),
             v.mean_abs_m.unwrap_or(0.0)
-        ));
+        );
+        if w(&full) <= width {
+            rows.push(full);
+        } else {
+            let side = if m.offset_m >= 0.0 { "L" } else { "R" };
+            rows.push(format!("max {:.2} m {side} at {at}", m.offset_m.abs()));
+        }
     }
     rows.into_iter().map(|r| ellipsis(&r, width)).collect()
 }
 
-fn draw_lines(app: &App, v: &LinesView, inner: Rect, xb: [f64; 2], yb: [f64; 2], buf: &mut Buffer) {
+/// Draw the lines inside `xb` x `yb`; `edges` for the zoomed map (at the
+/// whole track's scale the edges would only thicken the lines).
+fn draw_lines(
+    app: &App,
+    v: &LinesView,
+    inner: Rect,
+    (xb, yb): ([f64; 2], [f64; 2]),
+    edges: bool,
+    buf: &mut Buffer,
+) {
     let th = app.theme;
+    // Zoomed: only what lies within a window's size of the window.
+    let near = edges.then(|| {
+        let pad = (xb[1] - xb[0]).max(yb[1] - yb[0]);
+        [xb[0] - pad, xb[1] + pad, yb[0] - pad, yb[1] + pad]
+    });
     Canvas::default()
         .marker(Marker::Braille)
         .x_bounds(xb)
         .y_bounds(yb)
         .paint(|ctx| {
+            if let Some(b) = near {
+                for e in &v.edges {
+                    let pts: Vec<(f64, f64)> = e
+                        .iter()
+                        .copied()
+                        .filter(|p| p.0 >= b[0] && p.0 <= b[1] && p.1 >= b[2] && p.1 <= b[3])
+                        .collect();
+                    ctx.draw(&Points {
+                        coords: &pts,
+                        color: th.fg(Color::DarkGray),
+                    });
+                }
+                ctx.layer();
+            }
             if th.color {
-                polyline(ctx, &v.driven, th.fg(DRIVEN));
+                near_polyline(ctx, &v.driven, th.fg(DRIVEN), near);
             } else {
                 // Every fourth point: a dotted line under the others.
                 let pts: Vec<(f64, f64)> = v.driven.iter().step_by(4).copied().collect();
@@ -140,16 +185,33 @@ fn draw_lines(app: &App, v: &LinesView, inner: Rect, xb: [f64; 2], yb: [f64; 2],
                 });
             }
             ctx.layer();
-            polyline(ctx, &v.min_curv, th.fg(MIN_CURV));
+            near_polyline(ctx, &v.min_curv, th.fg(MIN_CURV), near);
             ctx.layer();
-            polyline(ctx, &v.min_time, th.fg(MIN_TIME));
+            near_polyline(ctx, &v.min_time, th.fg(MIN_TIME), near);
         })
         .render(inner, buf);
 }
 
 fn polyline(ctx: &mut ratatui::widgets::canvas::Context<'_>, pts: &[(f64, f64)], c: Color) {
+    near_polyline(ctx, pts, c, None);
+}
+
+/// A polyline, only its segments with an end within `near` (`[x0, x1,
+/// y0, y1]`) when given: the zoomed map draws a few hundred metres of
+/// each line, not the lap.
+fn near_polyline(
+    ctx: &mut ratatui::widgets::canvas::Context<'_>,
+    pts: &[(f64, f64)],
+    c: Color,
+    near: Option<[f64; 4]>,
+) {
+    let inside = |p: (f64, f64)| {
+        near.is_none_or(|b| p.0 >= b[0] && p.0 <= b[1] && p.1 >= b[2] && p.1 <= b[3])
+    };
     for w in pts.windows(2) {
-        ctx.draw(&CLine::new(w[0].0, w[0].1, w[1].0, w[1].1, c));
+        if inside(w[0]) || inside(w[1]) {
+            ctx.draw(&CLine::new(w[0].0, w[0].1, w[1].0, w[1].1, c));
+        }
     }
 }
 
@@ -168,7 +230,8 @@ fn draw_trace(app: &App, area: Rect, buf: &mut Buffer) {
     let top = format!("{:+.1}", half / 1.1);
     buf.set_string(area.x, area.y, ellipsis(&top, 5), th.dim());
     if area.height > 1 {
-        buf.set_string(area.x, area.bottom() - 1, "m", th.dim());
+        let bottom = format!("{:+.1}", -half / 1.1);
+        buf.set_string(area.x, area.bottom() - 1, ellipsis(&bottom, 5), th.dim());
     }
     Canvas::default()
         .marker(Marker::Braille)
@@ -210,13 +273,25 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
         ..inner
     };
     let v = &app.lines_view;
-    let (xb, yb) = fit_bounds(map.width, map.height, v.bounds);
+    let car = app.lap.samples.get(app.idx).map(|s| (s.x_m, s.y_m));
     let key = cache::key((app.lap_gen, app.lines.generation, th.color));
-    app.cache
-        .borrow_mut()
-        .blit("lines-map", key, map, f.buffer_mut(), |b| {
-            draw_lines(app, v, map, xb, yb, b)
-        });
+    let (xb, yb) = match car.filter(|_| app.trace_zoom) {
+        Some((x, y)) => {
+            // Around the car: drawn every frame, only the nearby stretch.
+            let b = super::equal_bounds(map.width, map.height, x, y, ZOOM_HALF_M);
+            draw_lines(app, v, map, b, true, f.buffer_mut());
+            b
+        }
+        None => {
+            let b = fit_bounds(map.width, map.height, v.bounds);
+            app.cache
+                .borrow_mut()
+                .blit("lines-map", key, map, f.buffer_mut(), |buf| {
+                    draw_lines(app, v, map, b, false, buf)
+                });
+            b
+        }
+    };
     if trace_h > 0 {
         let trace = Rect {
             y: map.bottom() + text_h,
@@ -254,12 +329,7 @@ pub fn render(f: &mut Frame<'_>, app: &App, area: Rect) {
             .set_symbol("◆")
             .set_style(th.style(MAX_MARK).patch(th.bold()));
     }
-    if let Some((cx, cy)) = app
-        .lap
-        .samples
-        .get(app.idx)
-        .and_then(|s| cell_of(map, xb, yb, s.x_m, s.y_m))
-    {
+    if let Some((cx, cy)) = car.and_then(|(x, y)| cell_of(map, xb, yb, x, y)) {
         buf[(cx, cy)]
             .set_symbol("●")
             .set_style(th.style(Color::White).patch(th.bold()));
