@@ -113,9 +113,9 @@ pub struct Lines {
 }
 
 enum Msg {
-    MinCurv(u64, RacingLine, Corridor),
+    MinCurv(u64, RacingLine, Box<Corridor>),
     MinTime(u64, RacingLine, f64),
-    Failed(u64, String),
+    Failed(u64, LineKind, String),
 }
 
 struct Working {
@@ -238,23 +238,24 @@ impl LineOverlay {
             return;
         };
         let key = car_key(car);
+        self.error = None;
         let (tx, rx) = mpsc::channel();
         let car = car.clone();
         std::thread::spawn(move || {
             // A send fails only when the trainer has gone: nothing to do.
             match source.solve(&car, LineKind::MinCurvature) {
                 Ok((line, c)) => {
-                    let _ = tx.send(Msg::MinCurv(key, line, c));
+                    let _ = tx.send(Msg::MinCurv(key, line, Box::new(c)));
                 }
                 Err(e) => {
-                    let _ = tx.send(Msg::Failed(key, e));
+                    let _ = tx.send(Msg::Failed(key, LineKind::MinCurvature, e));
                     return;
                 }
             }
             let t0 = Instant::now();
             let msg = match source.solve(&car, LineKind::MinTime) {
                 Ok((line, _)) => Msg::MinTime(key, line, t0.elapsed().as_secs_f64()),
-                Err(e) => Msg::Failed(key, e),
+                Err(e) => Msg::Failed(key, LineKind::MinTime, e),
             };
             let _ = tx.send(msg);
         });
@@ -300,7 +301,7 @@ impl LineOverlay {
                     car_key: key,
                     min_curv: line,
                     min_time: None,
-                    corridor: Arc::new(c),
+                    corridor: Arc::from(c),
                     offset: None,
                     min_time_compute_s: None,
                 });
@@ -310,6 +311,7 @@ impl LineOverlay {
                 let l = self.lines.as_mut().filter(|l| l.car_key == key)?;
                 l.offset = offset_between(&l.corridor, &l.min_curv.offsets_m, &line.offsets_m);
                 let gain = line.lap_time_s - l.min_curv.lap_time_s;
+                let l_laps = line.laps;
                 l.min_time = Some(line);
                 l.min_time_compute_s = Some(secs);
                 let done = l.clone();
@@ -318,12 +320,21 @@ impl LineOverlay {
                 if self.memo.len() > MEMO {
                     self.memo.remove(0);
                 }
+                let how = if l_laps == 0 {
+                    "from the line cache".to_string()
+                } else {
+                    format!("{secs:.1} s")
+                };
                 Some(format!(
-                    "min-time line ready: {} s vs the min-curvature line ({secs:.1} s)",
+                    "min-time line ready: {} s vs the min-curvature line ({how})",
                     crate::tui::render::fmt_delta(gain)
                 ))
             }
-            Msg::Failed(key, e) => {
+            Msg::Failed(key, kind, e) => {
+                let e = match kind {
+                    LineKind::MinCurvature => e,
+                    LineKind::MinTime => format!("min-time: {e}"),
+                };
                 if key == self.car_key {
                     self.error = Some(e.clone());
                 }
@@ -428,7 +439,7 @@ fn thin(t: &Track) -> Vec<(f64, f64)> {
         .map(|s| (s.x_m, s.y_m))
         .collect();
     if let Some(last) = t.stations.last()
-        && (t.stations.len() - 1) % every != 0
+        && !(t.stations.len() - 1).is_multiple_of(every)
     {
         pts.push((last.x_m, last.y_m));
     }

@@ -129,8 +129,11 @@ pub fn summary(app: &App, width: usize) -> Vec<String> {
             m.offset_m.abs(),
             v.mean_abs_m.unwrap_or(0.0)
         );
+        let short = format!("offset max {:.2} m {side} at {at}", m.offset_m.abs());
         if w(&full) <= width {
             rows.push(full);
+        } else if w(&short) <= width {
+            rows.push(short);
         } else {
             let side = if m.offset_m >= 0.0 { "L" } else { "R" };
             rows.push(format!("max {:.2} m {side} at {at}", m.offset_m.abs()));

@@ -3,7 +3,8 @@
 //! gains dotted, losses solid), the corner numbers placed so they never
 //! overlap, the car `●` and the reference car at the same lap time `○`
 //! (the ghost). The line and the labels are drawn once per lap and size
-//! ([`super::cache`]); each frame draws only the two cars.
+//! ([`super::cache`]); each frame draws only the two cars. With the
+//! racing-line overlay on (`L`) the panel is [`super::lines`] instead.
 
 use super::{cache, cell_of, panel_block};
 use crate::sim::Limit;

@@ -96,6 +96,10 @@ pub fn gg_rows(app: &App, width: u16) -> u16 {
 /// └────────────┘└───────────────────┘└──────────────────┘
 /// ```
 ///
+/// With `L` the track map's place holds the racing-line overlay instead
+/// ([`lines`]): the driven, minimum-curvature and minimum-time lines over
+/// the lap times and the offset trace, zoomed around the car with `z`.
+///
 /// The corner screen (`c`) puts the corner table in place of the traces,
 /// spanning the middle and right columns under the map (the setup keeps
 /// the right column beside the map when tall, and is hidden when short).
