@@ -241,6 +241,15 @@ fn a_setup_change_marks_the_lines_stale_and_recomputes_them() {
     a.update(Event::char('u'));
     assert!(!a.lines.computing() && !a.lines.stale());
     assert_eq!(a.lines_view.min_time_lap_s, Some(before));
+    // Undo while the changed setup's lines are still computing: the
+    // first car's lines stay, and the other car's never replace them.
+    a.apply_change(key, v + 2.0).unwrap();
+    assert!(a.lines.computing());
+    a.update(Event::char('u'));
+    assert!(!a.lines.stale());
+    a.wait_lines(WAIT);
+    assert!(!a.lines.stale());
+    assert_eq!(a.lines_view.min_time_lap_s, Some(before));
 }
 
 /// A track without widths has no racing line: the panel says so, nothing

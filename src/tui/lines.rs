@@ -139,6 +139,8 @@ pub struct LineOverlay {
     working: Option<Working>,
     /// The car to compute next, when a computation for another is running.
     pending: Option<Car>,
+    /// The lines of the running computation so far.
+    building: Option<Lines>,
     /// Bumped on every change of what the panel shows (render cache key).
     pub generation: u64,
 }
@@ -218,10 +220,12 @@ impl LineOverlay {
     fn want(&mut self, car: &Car) {
         let key = car_key(car);
         if self.lines.as_ref().is_some_and(|l| l.car_key == key) {
+            self.pending = None;
             return;
         }
         if let Some(i) = self.memo.iter().position(|l| l.car_key == key) {
             self.lines = Some(self.memo[i].clone());
+            self.pending = None;
             self.generation += 1;
             return;
         }
@@ -293,28 +297,44 @@ impl LineOverlay {
         }
     }
 
+    /// Lines for car `key` may replace the shown ones: they are the
+    /// current car's, or the shown ones are stale anyway (never the
+    /// current car's lines by another's, as after an undo while the
+    /// changed setup's lines are still being computed).
+    fn may_show(&self, key: u64) -> bool {
+        key == self.car_key || self.lines.is_none() || self.stale()
+    }
+
     fn take(&mut self, msg: Msg) -> Option<String> {
         self.generation += 1;
         match msg {
             Msg::MinCurv(key, line, c) => {
-                self.lines = Some(Lines {
+                let l = Lines {
                     car_key: key,
                     min_curv: line,
                     min_time: None,
                     corridor: Arc::from(c),
                     offset: None,
                     min_time_compute_s: None,
-                });
+                };
+                if self.may_show(key) {
+                    self.lines = Some(l.clone());
+                }
+                self.building = Some(l);
                 None
             }
             Msg::MinTime(key, line, secs) => {
-                let l = self.lines.as_mut().filter(|l| l.car_key == key)?;
+                let l = self.building.as_mut().filter(|l| l.car_key == key)?;
                 l.offset = offset_between(&l.corridor, &l.min_curv.offsets_m, &line.offsets_m);
                 let gain = line.lap_time_s - l.min_curv.lap_time_s;
                 let l_laps = line.laps;
                 l.min_time = Some(line);
                 l.min_time_compute_s = Some(secs);
                 let done = l.clone();
+                self.building = None;
+                if self.may_show(key) {
+                    self.lines = Some(done.clone());
+                }
                 self.memo.retain(|m| m.car_key != key);
                 self.memo.push(done);
                 if self.memo.len() > MEMO {
