@@ -12,6 +12,7 @@ pub mod footer;
 pub mod gg;
 pub mod header;
 pub mod help;
+pub mod lines;
 pub mod manoeuvre;
 pub mod map;
 pub mod quit;
@@ -94,6 +95,10 @@ pub fn gg_rows(app: &App, width: u16) -> u16 {
 /// ┌ slip ──────┐│                   ││                  │
 /// └────────────┘└───────────────────┘└──────────────────┘
 /// ```
+///
+/// With `L` the track map's place holds the racing-line overlay instead
+/// ([`lines`]): the driven, minimum-curvature and minimum-time lines over
+/// the lap times and the offset trace, zoomed around the car with `z`.
 ///
 /// The corner screen (`c`) puts the corner table in place of the traces,
 /// spanning the middle and right columns under the map (the setup keeps
