@@ -27,6 +27,11 @@ pub fn speed_hold(p: &Params, s: &State, target_mps: f64) -> (f64, f64) {
     if raw <= 0.0 {
         return (0.0, if e < 0.0 { 0.0 } else { e });
     }
+    // Within what the engine certainly gives: the demand as it is (the
+    // same as below with `top >= raw`, without looking `top` up).
+    if raw <= p.drive_floor_n(v) {
+        return (raw, e);
+    }
     let top = vm.drive(v).force_n;
     let force = raw.clamp(0.0, top);
     let winding_up = (raw > top && e > 0.0) || (raw < 0.0 && e < 0.0);

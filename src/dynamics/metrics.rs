@@ -234,7 +234,9 @@ fn common(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
     };
     let ev = index_at(samples, plan.event_s).min(samples.len() - 1);
     let after = &samples[ev..];
-    let speed = |s: &Sample| s.vx_mps.hypot(s.vy_mps);
+    // sqrt rather than hypot: no overflow is possible here, and it is a
+    // fifth of the cost over ten thousand samples.
+    let speed = |s: &Sample| (s.vx_mps * s.vx_mps + s.vy_mps * s.vy_mps).sqrt();
     let err: Vec<f64> = after
         .iter()
         .map(|s| (s.yaw_rate_rad_s - s.yaw_rate_ref_rad_s).to_degrees())
@@ -428,34 +430,31 @@ pub fn identify_mode(samples: &[Sample], from: usize, vy_ss: f64, r_ss: f64) -> 
     Some((wn / (2.0 * std::f64::consts::PI), zeta))
 }
 
-/// Complex Fourier coefficient of `f` at frequency `freq` over `[t0, t1)`.
-fn fourier(
+/// Complex Fourier coefficients of the `N` signals of `f` at frequency
+/// `freq` over `[t0, t1)`, in one pass (one sine per sample).
+fn fourier<const N: usize>(
     samples: &[Sample],
     t0: f64,
     t1: f64,
     freq: f64,
-    f: impl Fn(&Sample) -> f64,
-) -> (f64, f64) {
+    f: impl Fn(&Sample) -> [f64; N],
+) -> [(f64, f64); N] {
     let w = 2.0 * std::f64::consts::PI * freq;
-    let (mut re, mut im) = (0.0, 0.0);
+    let mut c = [(0.0, 0.0); N];
     for s in samples.iter().filter(|s| s.t_s >= t0 && s.t_s < t1) {
-        let (sin, cos) = (w * s.t_s).sin_cos();
-        re += f(s) * cos;
-        im -= f(s) * sin;
+        // The Cephes sine (a few ulps from the library's, a third of its cost).
+        let (sin, cos) = crate::vehicle::fastmath::sin_cos(w * s.t_s);
+        for (ci, v) in c.iter_mut().zip(f(s)) {
+            ci.0 += v * cos;
+            ci.1 -= v * sin;
+        }
     }
-    (re, im)
+    c
 }
 
-/// Gain and phase lag of `f` against the steer [deg, positive = lagging].
-fn gain_phase(
-    samples: &[Sample],
-    t0: f64,
-    t1: f64,
-    freq: f64,
-    f: impl Fn(&Sample) -> f64,
-) -> (f64, f64) {
-    let x = fourier(samples, t0, t1, freq, |s| s.steer_rad);
-    let y = fourier(samples, t0, t1, freq, f);
+/// Gain and phase lag of `y` against the steer `x` (Fourier coefficients
+/// at the input frequency) [deg, positive = lagging].
+fn gain_phase(x: (f64, f64), y: (f64, f64)) -> (f64, f64) {
     let gain = y.0.hypot(y.1) / x.0.hypot(x.1).max(1e-300);
     let lag = (x.1.atan2(x.0) - y.1.atan2(y.0)).to_degrees();
     let lag = (lag + 180.0).rem_euclid(360.0) - 180.0;
@@ -472,8 +471,11 @@ fn sine(plan: &Plan, samples: &[Sample]) -> Option<SineMetrics> {
         return None;
     }
     let t1 = t0 + periods * period;
-    let (yg, yl) = gain_phase(samples, t0, t1, f, |s| s.yaw_rate_rad_s);
-    let (ag, al) = gain_phase(samples, t0, t1, f, |s| s.ay_mps2);
+    let [x, yaw, ay] = fourier(samples, t0, t1, f, |s| {
+        [s.steer_rad, s.yaw_rate_rad_s, s.ay_mps2]
+    });
+    let (yg, yl) = gain_phase(x, yaw);
+    let (ag, al) = gain_phase(x, ay);
     Some(SineMetrics {
         frequency_hz: f,
         yaw_gain_per_s: yg,

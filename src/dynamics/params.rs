@@ -61,7 +61,19 @@ pub struct Params {
     pub brake_front_default: f64,
     pub car_name: String,
     pub width_m: f64,
+    /// A lower bound of the full-throttle drive force [N] over each speed
+    /// bin of [`DRIVE_FLOOR_BIN_MPS`] (see [`Params::drive_floor_n`]).
+    drive_floor: Vec<f64>,
+    /// The lower of the two axles' lateral friction at its static wheel load.
+    static_mu_y: f64,
 }
+
+/// Width of the speed bins of the drive-force floor [m/s].
+pub const DRIVE_FLOOR_BIN_MPS: f64 = 0.5;
+/// Samples per bin, both ends included.
+const DRIVE_FLOOR_SAMPLES: usize = 21;
+/// The floor is this share of the smallest sampled force in its bin.
+const DRIVE_FLOOR_MARGIN: f64 = 0.9;
 
 impl Params {
     /// Derive the constants of `car` for `options`.
@@ -132,8 +144,20 @@ impl Params {
             brake_front_default: brake_front,
             car_name: car.name.clone(),
             width_m: car.geometry.width_m,
+            drive_floor: drive_floor(&vm),
+            static_mu_y: static_mu_y(&vm),
             vm,
         }
+    }
+
+    /// A force the engine can certainly give at speed `v` [N]: below it the
+    /// speed holder's demand needs no look-up of the full-throttle force
+    /// ([`VehicleModel::drive`]: the best gear and the torque curve, a
+    /// hundred instructions at every evaluation); zero beyond the table.
+    #[inline]
+    pub fn drive_floor_n(&self, v: f64) -> f64 {
+        let i = (v.max(0.0) / DRIVE_FLOOR_BIN_MPS) as usize;
+        self.drive_floor.get(i).copied().unwrap_or(0.0)
     }
 
     pub fn mass_kg(&self) -> f64 {
@@ -229,17 +253,9 @@ impl Params {
     /// Lateral acceleration bound of the reference yaw rate [m/s^2]: the
     /// point-mass friction limit `mu_y (g + DF(v)/m)` with the lower of the
     /// two axles' friction at its static load.
+    #[inline]
     pub fn lateral_limit_mps2(&self, speed_mps: f64) -> f64 {
-        let m = self.vm.mass_kg;
-        let w = m * G_MPS2;
-        let ff = w * self.vm.b_m / self.vm.wheelbase_m / 2.0;
-        let fr = w * self.vm.a_m / self.vm.wheelbase_m / 2.0;
-        let mu = self
-            .vm
-            .tyre_front
-            .mu_y_at(ff)
-            .min(self.vm.tyre_rear.mu_y_at(fr));
-        mu * (G_MPS2 + self.vm.downforce_n(speed_mps) / m)
+        self.static_mu_y * (G_MPS2 + self.vm.downforce_n(speed_mps) / self.vm.mass_kg)
     }
 
     /// Steering ratio (steering wheel / road wheel).
@@ -293,6 +309,39 @@ pub fn eigen2(a11: f64, a12: f64, a21: f64, a22: f64) -> [(f64, f64); 2] {
         let s = (-disc).sqrt();
         [(half_tr, s), (half_tr, -s)]
     }
+}
+
+/// The lower of the two axles' `mu_y` at its static wheel load (the
+/// reference yaw rate's friction bound, [`Params::lateral_limit_mps2`]).
+fn static_mu_y(vm: &VehicleModel) -> f64 {
+    let w = vm.mass_kg * G_MPS2;
+    let ff = w * vm.b_m / vm.wheelbase_m / 2.0;
+    let fr = w * vm.a_m / vm.wheelbase_m / 2.0;
+    vm.tyre_front.mu_y_at(ff).min(vm.tyre_rear.mu_y_at(fr))
+}
+
+/// The drive-force floor per speed bin up to 150 m/s (the manoeuvres'
+/// highest entry speed) plus a margin: 90 % of the smallest of 21 samples
+/// of the full-throttle force across the bin, both ends included. The
+/// force is piecewise linear in speed between the torque curve's points
+/// and the gear changes (it falls to zero at the last gear's shift speed,
+/// which an end sample catches), so within 2.5 cm/s it cannot dip 10 %
+/// below its samples unless the torque curve itself has such a notch;
+/// `tests` checks the bound on a fine grid for every shipped car.
+fn drive_floor(vm: &VehicleModel) -> Vec<f64> {
+    let bins = (150.0 / DRIVE_FLOOR_BIN_MPS).ceil() as usize + 1;
+    (0..bins)
+        .map(|i| {
+            let v0 = i as f64 * DRIVE_FLOOR_BIN_MPS;
+            let least = (0..DRIVE_FLOOR_SAMPLES)
+                .map(|j| {
+                    let v = v0 + DRIVE_FLOOR_BIN_MPS * j as f64 / (DRIVE_FLOOR_SAMPLES - 1) as f64;
+                    vm.drive(v).force_n
+                })
+                .fold(f64::INFINITY, f64::min);
+            DRIVE_FLOOR_MARGIN * least.max(0.0)
+        })
+        .collect()
 }
 
 /// Roll and pitch time constants `c/K` [s] (see [`Params::new`]).
@@ -352,6 +401,32 @@ impl Params {
             fz_n: [f[0], f[1], r[0], r[1]],
             camber_deg: [cf[0], cf[1], cr[0], cr[1]],
             roll_deg: roll * ay.signum(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::car::{CarSpec, EMBEDDED_CARS};
+
+    #[test]
+    fn the_drive_floor_is_below_the_full_throttle_force_on_every_shipped_car() {
+        for (file, _) in EMBEDDED_CARS {
+            let car = CarSpec::embedded(file).unwrap().build().unwrap();
+            let p = Params::new(&car, ModelOptions::default());
+            let (mut floored, mut pulling) = (0, 0);
+            for i in 0..=1_600_000 {
+                // 0.1 mm/s apart, past the table's end.
+                let v = i as f64 * 1e-4;
+                let (floor, top) = (p.drive_floor_n(v), p.vm.drive(v).force_n);
+                assert!(floor <= top, "{file} at {v} m/s: floor {floor} above {top}");
+                floored += usize::from(floor > 0.5 * top);
+                pulling += usize::from(top > 0.0);
+            }
+            // And it is useful: near the force itself almost everywhere
+            // the engine pulls.
+            assert!(floored > pulling * 9 / 10, "{file}: {floored} of {pulling}");
         }
     }
 }
