@@ -9,7 +9,8 @@ use apex::dynamics::driver::PathDriver;
 use apex::dynamics::manoeuvre::{Plan, Profile, SteerSource};
 use apex::dynamics::simulate::{kinetic_energy, run_plan};
 use apex::dynamics::{
-    Control, Kind, Manoeuvre, ModelKind, ModelOptions, Outcome, Params, Run, TyreModel, simulate,
+    Control, Integrator, Kind, Manoeuvre, ModelKind, ModelOptions, Outcome, Params, Run, TyreModel,
+    simulate,
 };
 use apex::vehicle::{Conditions, steady};
 
@@ -137,11 +138,12 @@ fn an_oversteering_car_diverges_above_its_critical_speed_at_its_eigenvalue_and_s
 }
 
 /// Final `(v_y, r, Y, v_x)` of a 3 s two-track sine run at step `h`.
-fn sine_end(c: &Car, h: f64) -> [f64; 4] {
+fn sine_end(c: &Car, h: f64, integrator: Integrator) -> [f64; 4] {
     let p = Params::new(
         c,
         ModelOptions {
             step_s: h,
+            integrator,
             ..Default::default()
         },
     );
@@ -154,25 +156,101 @@ fn sine_end(c: &Car, h: f64) -> [f64; 4] {
     [s.vy_mps, s.yaw_rate_rad_s, s.y_m, s.vx_mps]
 }
 
+/// Largest error of `sine_end` at `h` against RK4 at 0.125 ms.
+fn sine_errors(c: &Car, integrator: Integrator, steps: &[f64]) -> Vec<f64> {
+    let reference = sine_end(c, 0.125e-3, Integrator::Rk4);
+    steps
+        .iter()
+        .map(|&h| {
+            sine_end(c, h, integrator)
+                .iter()
+                .zip(reference)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
 #[test]
 fn rk4_converges_at_fourth_order_on_the_two_track_model() {
     // A smooth input (the sine starts on a step boundary), no sampled
     // controllers: the error against a 0.125 ms reference falls 16x per
     // halving of the step.
     let c = car("gt3", &[]);
-    let reference = sine_end(&c, 0.125e-3);
-    let err = |h: f64| {
-        let e = sine_end(&c, h);
-        e.iter()
-            .zip(reference)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
-    };
-    let (e4, e2, e1) = (err(4e-3), err(2e-3), err(1e-3));
-    println!("max error at 4, 2, 1 ms: {e4:.3e} {e2:.3e} {e1:.3e}");
-    assert!(e4 / e2 > 12.0 && e2 / e1 > 12.0, "order below 3.6");
-    // At the default step the error is far below anything a metric shows.
-    assert!(e1 < 1e-9);
+    let e = sine_errors(&c, Integrator::Rk4, &[4e-3, 2e-3, 1e-3]);
+    println!(
+        "RK4: max error at 4, 2, 1 ms: {:.3e} {:.3e} {:.3e}",
+        e[0], e[1], e[2]
+    );
+    assert!(e[0] / e[1] > 12.0 && e[1] / e[2] > 12.0, "order below 3.6");
+    assert!(e[2] < 1e-9);
+}
+
+#[test]
+fn the_default_cnab2_scheme_converges_at_second_order_on_the_two_track_model() {
+    // The one-evaluation-per-step scheme against RK4 at 0.125 ms: the
+    // error falls 4x per halving of the step (second order), and at the
+    // default 1 ms it is below 5e-5 (m/s, rad/s, m; 6e-6 on the GT3,
+    // 2e-5 on the roadster) after 3 s of the 1 Hz sine: four orders of
+    // magnitude below the lateral velocity, yaw rate and metres of lateral
+    // travel it resolves, and below anything a metric reports.
+    for name in CARS {
+        let c = car(name, &[]);
+        let e = sine_errors(&c, Integrator::Cnab2, &[4e-3, 2e-3, 1e-3]);
+        println!(
+            "{name} CNAB2: max error at 4, 2, 1 ms: {:.3e} {:.3e} {:.3e}",
+            e[0], e[1], e[2]
+        );
+        assert!(
+            e[0] / e[1] > 3.0 && e[1] / e[2] > 3.0,
+            "{name}: order below 1.6"
+        );
+        assert!(e[2] < 5e-5, "{name}: {:e}", e[2]);
+    }
+}
+
+#[test]
+fn the_default_scheme_gives_rk4s_metrics() {
+    // The step-response metrics of the two-track car, the default scheme
+    // against RK4 at the same 1 ms step, on every shipped car: within
+    // 1e-4 relative (gains, accelerations) and 1 ms (times, the output
+    // grid's resolution).
+    for name in CARS {
+        let c = car(name, &[]);
+        let run = |integrator| {
+            let p = Params::new(
+                &c,
+                ModelOptions {
+                    integrator,
+                    ..Default::default()
+                },
+            );
+            step(&p, 100.0, None).metrics.step.unwrap()
+        };
+        let (a, b) = (run(Integrator::Cnab2), run(Integrator::Rk4));
+        let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+        println!(
+            "{name}: yaw gain {:.6} vs {:.6}, rise {:?} vs {:?} s, overshoot {:?} vs {:?} %",
+            a.yaw_gain_per_s,
+            b.yaw_gain_per_s,
+            a.rise_time_s,
+            b.rise_time_s,
+            a.overshoot_pct,
+            b.overshoot_pct
+        );
+        assert!(rel(a.yaw_gain_per_s, b.yaw_gain_per_s) < 1e-4, "{name}");
+        assert!(
+            rel(a.steady_lateral_accel_mps2, b.steady_lateral_accel_mps2) < 1e-4,
+            "{name}"
+        );
+        let (ra, rb) = (a.rise_time_s.unwrap(), b.rise_time_s.unwrap());
+        assert!((ra - rb).abs() <= 1.001e-3, "{name}: {ra} vs {rb}");
+        let (oa, ob) = (
+            a.overshoot_pct.unwrap_or(0.0),
+            b.overshoot_pct.unwrap_or(0.0),
+        );
+        assert!((oa - ob).abs() < 0.05, "{name}: {oa} vs {ob}");
+    }
 }
 
 /// A plan of `kind` with the throttle closed from the start and a constant

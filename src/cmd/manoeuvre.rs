@@ -341,6 +341,7 @@ pub fn run(cmd: &ManoeuvreCommand) -> Result<String, Error> {
         },
         load_transfer: cmd.load_transfer,
         step_s: cmd.step_ms / 1000.0,
+        integrator: Default::default(),
         wheel_inertia_kg_m2: cmd.wheel_inertia_kg_m2,
     };
     let params = Params::new(&car, options);

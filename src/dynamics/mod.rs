@@ -71,6 +71,22 @@ pub enum TyreModel {
     MagicFormula,
 }
 
+/// How the state is advanced from one output step to the next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Second-order Adams-Bashforth with the wheel spins by the trapezoidal
+    /// rule on their tyre stiffness (an implicit-explicit scheme, see
+    /// [`state::cnab2_step`]): one model evaluation per step, the one the
+    /// step's sample records. Second order; restarted with an RK4 step
+    /// where an input jumps.
+    #[default]
+    Cnab2,
+    /// Classical fourth-order Runge-Kutta (four evaluations per step):
+    /// the reference the default is checked against.
+    Rk4,
+}
+
 /// How the model is built and integrated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModelOptions {
@@ -79,8 +95,10 @@ pub struct ModelOptions {
     /// Lateral and longitudinal load transfer (single-track; the two-track
     /// always has it).
     pub load_transfer: bool,
-    /// RK4 step [s]; 1 ms by default (see [`state::rk4`]).
+    /// Integration (and output) step [s]; 1 ms by default.
     pub step_s: f64,
+    /// The time-stepping scheme (see [`Integrator`]).
+    pub integrator: Integrator,
     /// Wheel spin inertia [kg m^2] for every wheel; `None` = the estimate
     /// [`params::WHEEL_INERTIA_PER_R4`]` R^4`.
     pub wheel_inertia_kg_m2: Option<f64>,
@@ -93,6 +111,7 @@ impl Default for ModelOptions {
             tyres: TyreModel::MagicFormula,
             load_transfer: true,
             step_s: DEFAULT_STEP_S,
+            integrator: Integrator::default(),
             wheel_inertia_kg_m2: None,
         }
     }

@@ -15,9 +15,10 @@ use super::control::{CONTROL_PERIOD_S, Controller, Held};
 use super::manoeuvre::{Manoeuvre, Plan, Start, SteerSource};
 use super::metrics::{Metrics, compute};
 use super::params::Params;
-use super::state::{State, rk4_step};
+use super::state::{State, cnab2_step, rk4_step};
 use super::{
-    Eval, Inputs, MIN_SPEED_MPS, ModelKind, Trig, driver, reference, single_track, two_track,
+    Eval, Inputs, Integrator, MIN_SPEED_MPS, ModelKind, Trig, driver, reference, single_track,
+    two_track,
 };
 use crate::InputError;
 
@@ -129,12 +130,15 @@ impl SinCosCache {
         let (a0, s0, c0) = self.0.get();
         let d = a - a0;
         if d.abs() < 0.01 {
+            // Multiplications by the reciprocals (a division each would
+            // cost more than the rest of the rotation).
             let d2 = d * d;
-            let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-            let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+            let sd = d
+                * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+            let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
             (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
         } else {
-            let (s, c) = a.sin_cos();
+            let (s, c) = crate::vehicle::fastmath::sin_cos(a);
             self.0.set((a, s, c));
             (s, c)
         }
@@ -291,7 +295,24 @@ pub fn kinetic_energy(p: &Params, s: &State) -> f64 {
     }
 }
 
+/// Fastest limited-slip clutch rate the CNAB2 step takes explicitly:
+/// `h lambda` within half of Adams-Bashforth 2's interval; beyond it (high
+/// drive torque at a low step rate) the step falls back to RK4.
+const CNAB2_MAX_H_LSD: f64 = 0.5;
+/// Tyre stiffness rate beyond which the trapezoidal wheel-spin step would
+/// ring (its factor `(1 - h lambda/2)/(1 + h lambda/2)` near -1): RK4 with
+/// substeps instead. Reached only below walking pace at 1 ms.
+const CNAB2_MAX_H_TYRE: f64 = 8.0;
+
 /// Run a resolved plan.
+///
+/// With [`Integrator::Cnab2`] (the default) a step costs the one
+/// evaluation its sample records ([`cnab2_step`]); a step restarts with
+/// RK4 (which needs no history) at the start, after a controller sample
+/// that changed the held outputs, where the throttle closes or the
+/// steering wheel is frozen (an input that jumps would otherwise be
+/// extrapolated across), and where the wheel modes are too fast for the
+/// step.
 pub fn run_plan(p: &Params, plan: &Plan) -> Run {
     let h = p.options.step_s;
     let ev = Evaluator {
@@ -309,13 +330,26 @@ pub fn run_plan(p: &Params, plan: &Plan) -> Run {
     let mut next_ctrl = 0.0;
     let mut outcome = Outcome::Completed;
     let mut substepped = 0;
+    let multistep = p.options.integrator == Integrator::Cnab2;
+    // The previous step's derivative and wheel spins (CNAB2's history).
+    let mut history: Option<(State, [f64; 4])> = None;
+    let mut regime = input_regime(plan, 0.0);
     for k in 0..=n {
         let t = k as f64 * h;
         let (mut k1, mut e, mut u) = ev.full(t, &s, &ctrl.held);
         if plan.control != super::Control::None && t >= next_ctrl - 1e-9 {
+            let before = ctrl.held;
             ctrl.update(p, &s, &e);
             next_ctrl += CONTROL_PERIOD_S;
-            (k1, e, u) = ev.full(t, &s, &ctrl.held);
+            if ctrl.held != before {
+                (k1, e, u) = ev.full(t, &s, &ctrl.held);
+                history = None;
+            }
+        }
+        let now = input_regime(plan, t);
+        if now != regime {
+            regime = now;
+            history = None;
         }
         samples.push(sample(p, plan, t, &s, &e, &u, ctrl.held.esp_braking));
         if let Some(o) = stop(p, plan, &s, samples.last().expect("pushed")) {
@@ -326,20 +360,31 @@ pub fn run_plan(p: &Params, plan: &Plan) -> Run {
             break;
         }
         let held = ctrl.held;
-        let lambda = two_track::wheel_mode_rate(p, &s, &u, &e);
-        let sub = ((h * lambda / 2.0).ceil() as usize).clamp(1, 64);
-        if sub == 1 {
-            s = rk4_step(t, &s, &k1, h, |t, x| ev.deriv(t, x, &held));
-        } else {
-            substepped += 1;
-            let hs = h / sub as f64;
-            for j in 0..sub {
-                let tj = t + j as f64 * hs;
-                let kj = if j == 0 { k1 } else { ev.deriv(tj, &s, &held) };
-                s = rk4_step(tj, &s, &kj, hs, |t, x| ev.deriv(t, x, &held));
-                clamp_wheels(&mut s);
+        let (rates, lsd) = two_track::wheel_rates(p, &s, &u, &e);
+        let fast = h * lsd > CNAB2_MAX_H_LSD || rates.iter().any(|&l| h * l > CNAB2_MAX_H_TYRE);
+        let previous = (k1, s.omega);
+        match history {
+            Some((f_prev, omega_prev)) if multistep && !fast => {
+                s = cnab2_step(&s, &k1, &f_prev, &omega_prev, &rates, h);
+            }
+            _ => {
+                let lambda = two_track::wheel_mode_rate(p, &s, &u, &e);
+                let sub = ((h * lambda / 2.0).ceil() as usize).clamp(1, 64);
+                if sub == 1 {
+                    s = rk4_step(t, &s, &k1, h, |t, x| ev.deriv(t, x, &held));
+                } else {
+                    substepped += 1;
+                    let hs = h / sub as f64;
+                    for j in 0..sub {
+                        let tj = t + j as f64 * hs;
+                        let kj = if j == 0 { k1 } else { ev.deriv(tj, &s, &held) };
+                        s = rk4_step(tj, &s, &kj, hs, |t, x| ev.deriv(t, x, &held));
+                        clamp_wheels(&mut s);
+                    }
+                }
             }
         }
+        history = multistep.then_some(previous);
         clamp_wheels(&mut s);
     }
     let metrics = compute(p, plan, &samples);
@@ -351,6 +396,18 @@ pub fn run_plan(p: &Params, plan: &Plan) -> Run {
         step_s: h,
         substepped_steps: substepped,
     }
+}
+
+/// The inputs' discrete regime at `t`: whether the throttle is closed and
+/// whether the driver's steering wheel is frozen (each switches a term of
+/// the derivative off at once).
+fn input_regime(plan: &Plan, t: f64) -> (bool, bool) {
+    let closed = plan.throttle_off_at_s.is_some_and(|t0| t >= t0);
+    let frozen = match &plan.steer {
+        SteerSource::Driver { freeze_at_s, .. } => freeze_at_s.is_some_and(|f| t >= f),
+        SteerSource::Open(_) => false,
+    };
+    (closed, frozen)
 }
 
 /// Wheels do not spin backwards under a brake.

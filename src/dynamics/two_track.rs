@@ -321,9 +321,45 @@ pub fn wheel_mode_rate(p: &Params, s: &State, u: &Inputs, eval: &Eval) -> f64 {
     if p.options.model != super::ModelKind::TwoTrack {
         return 0.0;
     }
+    tyre_rates(p, s, eval)
+        .iter()
+        .fold(lsd_rate(p, u), |a, &b| a.max(b))
+}
+
+/// The wheel-spin rates [1/s] at this state: per wheel the tyre's slip
+/// stiffness through the wheel, `lambda_i = C_x(F_z,i) R^2/(I_w |u_i|)`
+/// (`-d(dw_i/dt)/dw_i` at zero slip; the slope of the combined-slip curve
+/// is not steeper), the two wheels of a locked driven axle sharing their
+/// mean (one shaft); and the fastest limited-slip clutch rate (which
+/// couples the two wheels of an axle). Zero for the single-track model,
+/// which has no wheel spins.
+pub fn wheel_rates(p: &Params, s: &State, u: &Inputs, eval: &Eval) -> ([f64; 4], f64) {
+    if p.options.model != super::ModelKind::TwoTrack {
+        return ([0.0; 4], 0.0);
+    }
+    let mut rate = tyre_rates(p, s, eval);
+    if p.vm.powertrain.differential == Differential::Locked {
+        for axle in 0..2 {
+            let driven = if axle == 0 {
+                p.vm.drive_front_share
+            } else {
+                1.0 - p.vm.drive_front_share
+            };
+            if driven > 0.0 {
+                let mean = 0.5 * (rate[2 * axle] + rate[2 * axle + 1]);
+                rate[2 * axle] = mean;
+                rate[2 * axle + 1] = mean;
+            }
+        }
+    }
+    (rate, lsd_rate(p, u))
+}
+
+/// `C_x(F_z) R^2/(I_w |u|)` per wheel [1/s].
+fn tyre_rates(p: &Params, s: &State, eval: &Eval) -> [f64; 4] {
     let vm = &p.vm;
-    let mut lambda: f64 = 0.0;
-    for i in 0..4 {
+    let mut rate = [0.0; 4];
+    for (i, l) in rate.iter_mut().enumerate() {
         let t = if i < 2 { &vm.tyre_front } else { &vm.tyre_rear };
         let rad = p.radius_m[i / 2];
         let speed = (s.vx - s.r * p.wheel_y_m[i])
@@ -333,8 +369,16 @@ pub fn wheel_mode_rate(p: &Params, s: &State, u: &Inputs, eval: &Eval) -> f64 {
             TyreModel::MagicFormula => t.slip_stiffness(eval.fz_n[i].max(1.0)),
             TyreModel::Linear => p.c_kappa_tyre[i],
         };
-        lambda = lambda.max(ck * rad * rad / (p.wheel_inertia_kg_m2[i / 2] * speed));
+        *l = ck * rad * rad / (p.wheel_inertia_kg_m2[i / 2] * speed);
     }
+    rate
+}
+
+/// A limited-slip clutch's rate `2 S |T| / (I_w dw_s)`, the faster axle [1/s]
+/// (zero without one).
+fn lsd_rate(p: &Params, u: &Inputs) -> f64 {
+    let vm = &p.vm;
+    let mut lambda: f64 = 0.0;
     if vm.powertrain.differential == Differential::Lsd {
         for axle in 0..2 {
             let share = if axle == 0 {
