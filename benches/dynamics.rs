@@ -1,12 +1,15 @@
 //! Time-domain benchmarks (`cargo bench --bench dynamics`): the issue's
-//! target is a 10 s two-track manoeuvre at 1 kHz (10 000 RK4 steps) in
-//! under 5 ms.
+//! target is a 10 s two-track manoeuvre at 1 kHz (10 000 steps of 1 ms,
+//! one sample each) in under 5 ms. The default integrator (CNAB2) makes one
+//! model evaluation per step; `two_track_sine_10s_1khz_rk4` is the same run
+//! with RK4's four, for comparison with the figures before the change.
 
 use apex::car::CarSpec;
 use apex::dynamics::manoeuvre::Plan;
 use apex::dynamics::simulate::{initial_state, run_plan};
 use apex::dynamics::{
-    Control, Inputs, Kind, Manoeuvre, ModelKind, ModelOptions, Params, TyreModel, two_track,
+    Control, Inputs, Integrator, Kind, Manoeuvre, ModelKind, ModelOptions, Params, TyreModel,
+    two_track,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -28,6 +31,16 @@ fn bench(c: &mut Criterion) {
     c.bench_function("two_track_sine_10s_1khz", |b| {
         b.iter(|| run_plan(black_box(&p), black_box(&sine)))
     });
+    let rk4 = Params::new(
+        &car,
+        ModelOptions {
+            integrator: Integrator::Rk4,
+            ..Default::default()
+        },
+    );
+    c.bench_function("two_track_sine_10s_1khz_rk4", |b| {
+        b.iter(|| run_plan(black_box(&rk4), black_box(&sine)))
+    });
     let dlc = plan(&p, Kind::DoubleLaneChange, 120.0, None, Control::Esp);
     c.bench_function("two_track_double_lane_change_esp", |b| {
         b.iter(|| run_plan(black_box(&p), black_box(&dlc)))
@@ -45,7 +58,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("single_track_linear_step_10s_1khz", |b| {
         b.iter(|| run_plan(black_box(&single), black_box(&step)))
     });
-    // One evaluation of the two-track model (RK4 makes four per step).
+    // One evaluation of the two-track model (CNAB2 makes one per step, RK4 four).
     let mut s = initial_state(&p, &sine);
     s.vy = 0.3;
     s.r = 0.2;

@@ -189,11 +189,15 @@ fn rk4_converges_at_fourth_order_on_the_two_track_model() {
 #[test]
 fn the_default_cnab2_scheme_converges_at_second_order_on_the_two_track_model() {
     // The one-evaluation-per-step scheme against RK4 at 0.125 ms: the
-    // error falls 4x per halving of the step (second order), and at the
-    // default 1 ms it is below 5e-5 (m/s, rad/s, m; 6e-6 on the GT3,
-    // 2e-5 on the roadster) after 3 s of the 1 Hz sine: four orders of
-    // magnitude below the lateral velocity, yaw rate and metres of lateral
-    // travel it resolves, and below anything a metric reports.
+    // error falls 4x per halving of the step (second order; on the GT3
+    // and the roadster, whose limited-slip clutches stay slow for the
+    // step: the Formula Student and F2 cars' light wheels make the
+    // clutch's `h lambda` exceed 0.5 at 2-4 ms, where those steps fall
+    // back to RK4), and at the default 1 ms it is below 5e-5 (m/s, rad/s,
+    // m; 6e-6 on the GT3, 2e-5 on the roadster) after 3 s of the 1 Hz
+    // sine on every car: four orders of magnitude below the lateral
+    // velocity, yaw rate and metres of lateral travel it resolves, and
+    // below anything a metric reports.
     for name in CARS {
         let c = car(name, &[]);
         let e = sine_errors(&c, Integrator::Cnab2, &[4e-3, 2e-3, 1e-3]);
@@ -201,10 +205,12 @@ fn the_default_cnab2_scheme_converges_at_second_order_on_the_two_track_model() {
             "{name} CNAB2: max error at 4, 2, 1 ms: {:.3e} {:.3e} {:.3e}",
             e[0], e[1], e[2]
         );
-        assert!(
-            e[0] / e[1] > 3.0 && e[1] / e[2] > 3.0,
-            "{name}: order below 1.6"
-        );
+        if name == "gt3" || name == "roadster" {
+            assert!(
+                e[0] / e[1] > 3.0 && e[1] / e[2] > 3.0,
+                "{name}: order below 1.6"
+            );
+        }
         assert!(e[2] < 5e-5, "{name}: {:e}", e[2]);
     }
 }

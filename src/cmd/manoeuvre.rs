@@ -146,7 +146,7 @@ pub struct ManoeuvreCommand {
     /// circle: speed rise; default 0.5 m/s^2
     #[arg(long, value_name = "MPS2")]
     pub accel_mps2: Option<f64>,
-    /// RK4 step
+    /// Integration and output step (CNAB2, one sample per step)
     #[arg(long, value_name = "MS", default_value_t = 1.0)]
     pub step_ms: f64,
     /// Wheel spin inertia of every wheel; default an estimate from the tyre radius (97 kg/m^2 R^4)
@@ -492,6 +492,7 @@ pub fn report_value(p: &Params, run: &Run, comparison: &[Compared]) -> Value {
         "steer_road_deg": plan.steer_amplitude_rad.to_degrees(),
         "steer_wheel_deg": plan.steer_amplitude_rad.to_degrees() * sr,
         "step_ms": run.step_s * 1000.0,
+        "integrator": opts.integrator,
         "duration_s": run.samples.last().map(|s| s.t_s).unwrap_or(0.0),
         "outcome": run.outcome.as_str(),
         "samples": run.samples.len(),
@@ -546,7 +547,7 @@ pub fn report_text(p: &Params, run: &Run, comparison: &[Compared]) -> String {
     let last_t = run.samples.last().map(|x| x.t_s).unwrap_or(0.0);
     let _ = writeln!(
         s,
-        "outcome       {} after {:.2} s ({} samples, RK4 step {:.2} ms)",
+        "outcome       {} after {:.2} s ({} samples, step {:.2} ms)",
         run.outcome.as_str(),
         last_t,
         run.samples.len(),

@@ -12,7 +12,7 @@
 //!   │
 //!   Manoeuvre ─> Plan (steer profile or driver + path, speed, brakes)
 //!                 │
-//!   simulate(): RK4 at a fixed step (1 ms default)
+//!   simulate(): CNAB2 (or RK4) at a fixed step (1 ms default)
 //!     state: v_x, v_y, r, X, Y, psi, 4 wheel spins, lagged a_x/a_y for the
 //!            loads, speed-hold integrator, driver steer, linear reference
 //!     controllers (ESP, coupling) sampled every 10 ms, held in between

@@ -3,9 +3,11 @@
 //!
 //! Each step of `h` (1 ms by default): the controllers sample the state
 //! when their period is due (every 10 ms); the model is evaluated at the
-//! step's start (that evaluation is the recorded sample and RK4's first
-//! stage); then one RK4 step, or `n` steps of `h/n` when the wheel-spin
-//! mode is too fast for `h` (`h lambda > 2`, see
+//! step's start (that evaluation is the recorded sample); then one CNAB2
+//! step ([`super::state::cnab2_step`], which needs no other evaluation),
+//! or, where it restarts or with [`super::Integrator::Rk4`], one RK4 step
+//! (the evaluation is its first stage), or `n` RK4 steps of `h/n` when the
+//! wheel-spin mode is too fast for `h` (`h lambda > 2`, see
 //! [`super::two_track::wheel_mode_rate`]). The run ends at the plan's
 //! duration or earlier when the car spins (|beta| > 45 deg, or a yaw rate
 //! above 5 rad/s), stops, leaves the path, passes the course end or the
