@@ -396,17 +396,20 @@ pub fn rebase_widths(
             Some(h) if closed => Box::new((0..101).map(move |k| (h + nseg - 50 + k) % nseg)),
             Some(h) => Box::new(h.saturating_sub(50)..(h + 51).min(nseg)),
         };
+        // Nearest segment by squared distance (one square root per
+        // station, not per candidate: this runs for every station of every
+        // racing line checked against the edges).
         let mut best = (f64::INFINITY, 0usize, 0.0f64, 0.0f64);
         for i in window {
             let (a, b) = (raw[i], raw[(i + 1) % n]);
             let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
             let l2 = (dx * dx + dy * dy).max(1e-18);
             let t = (((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / l2).clamp(0.0, 1.0);
-            let (px, py) = (a[0] + t * dx, a[1] + t * dy);
-            let d = (q[0] - px).hypot(q[1] - py);
-            if d < best.0 {
+            let (ex, ey) = (q[0] - (a[0] + t * dx), q[1] - (a[1] + t * dy));
+            let d2 = ex * ex + ey * ey;
+            if d2 < best.0 {
                 let side = dx * (q[1] - a[1]) - dy * (q[0] - a[0]);
-                best = (d, i, t, d * side.signum());
+                best = (d2, i, t, ex.hypot(ey) * side.signum());
             }
         }
         let (_, i, t, delta) = best;

@@ -325,17 +325,32 @@ impl Penta {
         self.rows[i][(d + 2) as usize] += v;
     }
 
+    /// `H x`. Interior rows without index arithmetic (the product is
+    /// the QP's innermost kernel: every projected-Newton step and every
+    /// line-search trial takes one); the terms are summed in the same
+    /// order on every row, so the result does not depend on the path.
     fn mul(&self, x: &[f64]) -> Vec<f64> {
-        (0..self.n)
-            .map(|i| {
-                (-2..=2isize)
-                    .filter_map(|d| {
-                        self.neighbour(i, d)
-                            .map(|j| self.rows[i][(d + 2) as usize] * x[j])
-                    })
-                    .sum()
-            })
-            .collect()
+        let n = self.n;
+        let mut y = vec![0.0; n];
+        let edge = |i: usize| -> f64 {
+            let mut s = 0.0;
+            for d in -2..=2isize {
+                if let Some(j) = self.neighbour(i, d) {
+                    s += self.rows[i][(d + 2) as usize] * x[j];
+                }
+            }
+            s
+        };
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = if i >= 2 && i + 2 < n {
+                let r = &self.rows[i];
+                let w = &x[i - 2..i + 3];
+                r[0] * w[0] + r[1] * w[1] + r[2] * w[2] + r[3] * w[3] + r[4] * w[4]
+            } else {
+                edge(i)
+            };
+        }
+        y
     }
 }
 
