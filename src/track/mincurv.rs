@@ -35,8 +35,8 @@
 //! solved again (Heilmeier's "iterative" variant) until the offsets move
 //! less than 1 cm or the exact objective improves by less than 0.2 %, at
 //! most [`MAX_OUTER_ITERATIONS`] times; the best iterate by the exact
-//! (non-linearised) objective is returned (an iteration that made it
-//! worse does not stop the loop).
+//! (non-linearised) objective is returned (one iteration that made it
+//! worse does not stop the loop; [`STALL_ITERATIONS`] in a row do).
 
 use super::numeric::SymBand;
 
@@ -45,6 +45,9 @@ use super::numeric::SymBand;
 pub const DAMPING: [f64; 3] = [0.5, 0.25, 0.1];
 /// Outer re-linearisation iterations at most.
 pub const MAX_OUTER_ITERATIONS: usize = 8;
+/// Outer iterations in a row that do not lower the exact objective
+/// after which the search stops.
+pub const STALL_ITERATIONS: usize = 2;
 /// Primal-dual active-set iterations before the projected Newton method
 /// takes over.
 pub const PDAS_ITERATIONS: usize = 10;
@@ -126,6 +129,7 @@ pub fn optimise_weighted(
     let mut converged = true;
     let mut iterations = 0;
     let mut best = (objective(p, normal, &alpha, closed, &weight), alpha.clone());
+    let mut stalled = 0;
     for _ in 0..MAX_OUTER_ITERATIONS {
         iterations += 1;
         let (h, f) = assemble_weighted(p, normal, &alpha, closed, &weight);
@@ -158,12 +162,21 @@ pub fn optimise_weighted(
         let gain = (best.0 - j) / best.0.max(1e-300);
         if j < best.0 {
             best = (j, alpha.clone());
+            stalled = 0;
+        } else {
+            stalled += 1;
         }
         // Converged when the offsets settle, or when re-linearising no
         // longer buys 0.2 % of the objective (the remaining motion is along
         // nearly cost-free directions such as a line drifting across a
-        // straight).
-        if change < 0.01 || (iterations > 1 && (0.0..2e-3).contains(&gain)) {
+        // straight), or when [`STALL_ITERATIONS`] re-linearisations in a
+        // row found nothing better: started at (or next to) the optimum,
+        // the frozen-tangent step circles the exact optimum without
+        // reaching it (each such QP costs as much as a whole cold solve).
+        if change < 0.01
+            || (iterations > 1 && (0.0..2e-3).contains(&gain))
+            || stalled >= STALL_ITERATIONS
+        {
             break;
         }
     }
