@@ -600,12 +600,14 @@ pub fn cache_dir() -> Option<PathBuf> {
         .map(|h| PathBuf::from(h).join(".cache").join("apex").join("lines"))
 }
 
-/// Hash of everything the line depends on: apex's version, the built car
-/// (every parameter), the track text and the options.
+/// Hash of everything the line depends on: apex's version, the search's
+/// revision, the built car (every parameter), the track text and the
+/// options.
 fn cache_key(car: &Car, track_text: &str, req: &LineRequest) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
     env!("CARGO_PKG_VERSION").hash(&mut h);
+    raceline::SEARCH_REVISION.hash(&mut h);
     format!("{car:?}").hash(&mut h);
     track_text.hash(&mut h);
     format!("{req:?}").hash(&mut h);

@@ -31,6 +31,11 @@ use crate::track::corridor::{CLEARANCE_ROUNDS, CLEARANCE_TOLERANCE_M, Corridor, 
 use crate::track::mincurv;
 pub use probe::Envelope;
 
+/// Revision of the minimum-time search, part of the line cache's key: a
+/// changed search must not be served a line an earlier one cached under
+/// the same apex version.
+pub const SEARCH_REVISION: u32 = 2;
+
 /// Station spacing of the returned line [m] (the solver resamples it).
 pub const LINE_STEP_M: f64 = 1.0;
 
@@ -137,6 +142,12 @@ pub struct MinTimeOptions {
     /// Stop when the last [`STALL_STEPS`] accepted steps together gained
     /// less than this fraction of the lap time.
     pub tolerance: f64,
+    /// Drive the search's laps on the car's g-g-V envelope
+    /// ([`crate::sim::SolveMode::Envelope`], tabulated once from the full model) even
+    /// when `sim` is exact: a lap costs about half as much. The start, the
+    /// returned line's lap time and the never-slower test always use `sim`
+    /// itself.
+    pub envelope_search: bool,
 }
 
 impl Default for MinTimeOptions {
@@ -145,6 +156,7 @@ impl Default for MinTimeOptions {
             step_m: 5.0,
             max_laps: 30,
             tolerance: 2e-5,
+            envelope_search: true,
         }
     }
 }
@@ -200,9 +212,12 @@ pub fn min_time(
     sim: &Simulator,
     opts: &MinTimeOptions,
 ) -> Result<MinTimeLine, Error> {
+    let full = sim;
+    let start_lap = sim.run(&start.track, opts.step_m)?;
+    let search = search_simulator(sim, opts);
+    let sim = &search;
     let env = Envelope::probe(sim)?;
     let (mut lo, mut hi) = (start.lo.clone(), start.hi.clone());
-    let start_lap = sim.run(&start.track, opts.step_m)?;
     let step = search_step(opts);
     let mut laps = 1;
     let mut cur = evaluate(corridor, sim, start.alpha_m.clone(), step)?;
@@ -230,7 +245,7 @@ pub fn min_time(
     }
     let alpha = cur.alpha;
     let track = corridor.line(&alpha, LINE_STEP_M, true);
-    let lap = sim.run(&track, opts.step_m)?;
+    let lap = full.run(&track, opts.step_m)?;
     laps += 1;
     let (_, worst) = corridor.shortfall(&alpha, &track);
     let line = if lap.lap_time_s < start_lap.lap_time_s && worst <= CLEARANCE_TOLERANCE_M {
@@ -254,6 +269,21 @@ pub fn min_time(
         laps,
         accepted,
     })
+}
+
+/// The simulator the search drives its laps with: `sim` itself, or (with
+/// [`MinTimeOptions::envelope_search`]) the same car on its g-g-V envelope
+/// tabulated from the full model (the car does not change while the line
+/// is optimised, so the table is built once per line, in a few
+/// milliseconds). On Spa with the single-seater the envelope lap is 0.05 %
+/// slower than the full model's, a twentieth of what the search gains,
+/// and the lap time returned is always the full model's.
+fn search_simulator(sim: &Simulator, opts: &MinTimeOptions) -> Simulator {
+    let mut s = sim.clone();
+    if opts.envelope_search && s.envelope.is_none() {
+        s.envelope = Some(crate::vehicle::Envelope::build(&s.model));
+    }
+    s
 }
 
 /// The speed-weighted minimum-curvature family: `minimise sum_i (v_i /
