@@ -9,7 +9,11 @@
 //! default the TUM published lines' 0.75 m edge clearance for a 2 m car,
 //! i.e. -0.25), `ENVELOPE=1` (envelope solver instead of the exact one),
 //! `MINTIME=0` (skip the minimum-time line), `CLUB=1` (also the shipped
-//! club circuit), `LAPS` (solver runs the minimum-time search may use).
+//! club circuit), `LAPS` (solver runs the minimum-time search may use),
+//! `ENVSEARCH=0` (the minimum-time search drives the full model, not the
+//! envelope), `KAPPA=1` (also `integral kappa^2 ds`, length and the
+//! smallest and 5th-percentile edge clearance of apex's and the published
+//! line, both measured against the centreline file's raw edges).
 use apex::car::CarSpec;
 use apex::raceline::{self, LineKind, LineOptions};
 use apex::sim::{Simulator, SolveMode};
@@ -73,8 +77,50 @@ fn main() {
             let mc = raceline::solve(&corridor, &sim, &LineOptions::default()).unwrap();
             let t_mc = t0.elapsed().as_secs_f64();
             let a = sim.run(&mc.track, 5.0).unwrap().lap_time_s;
-            let b = tum_rl.map(|t| sim.run(&t, 5.0).unwrap().lap_time_s);
+            let b = tum_rl.as_ref().map(|t| sim.run(t, 5.0).unwrap().lap_time_s);
             let vs = b.map_or("-".into(), |b| format!("{:+.2} %", (a / b - 1.0) * 100.0));
+            if env("KAPPA").is_some_and(|v| v == "1") {
+                let k2 = |t: &apex::track::Track| -> f64 {
+                    let st = &t.stations;
+                    (0..st.len())
+                        .map(|i| {
+                            let ds = if i + 1 < st.len() {
+                                st[i + 1].s_m - st[i].s_m
+                            } else {
+                                t.length_m - st[i].s_m
+                            };
+                            st[i].curvature_per_m.powi(2) * ds
+                        })
+                        .sum()
+                };
+                let clear = |t: &apex::track::Track| -> (f64, f64) {
+                    let mut d: Vec<f64> = t
+                        .stations
+                        .iter()
+                        .map(|s| s.width_left_m.min(s.width_right_m))
+                        .collect();
+                    d.sort_by(f64::total_cmp);
+                    (d[0], d[d.len() / 20])
+                };
+                if let Some(p) = &tum_rl {
+                    let mut p2 = p.clone();
+                    apex::track::geometry::rebase_widths(
+                        &corridor.edges.xy,
+                        &corridor.edges.widths,
+                        corridor.edges.closed,
+                        &mut p2.stations,
+                    );
+                    println!(
+                        "KAPPA {name}: apex int k^2 ds {:.5} len {:.1} clear {:?} | TUM {:.5} len {:.1} clear {:?}",
+                        k2(&mc.track),
+                        mc.track.length_m,
+                        clear(&mc.track),
+                        k2(p),
+                        p.length_m,
+                        clear(&p2)
+                    );
+                }
+            }
             let mut row = format!(
                 "{} | {name} | {} | {a:.3} ({vs}) | {:.0}",
                 car.name,
@@ -92,6 +138,7 @@ fn main() {
                             max_laps: env("LAPS")
                                 .and_then(|v| v.parse().ok())
                                 .unwrap_or(raceline::MinTimeOptions::default().max_laps),
+                            envelope_search: env("ENVSEARCH").is_none_or(|v| v != "0"),
                             ..Default::default()
                         },
                     },
