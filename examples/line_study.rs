@@ -10,8 +10,8 @@
 //! i.e. -0.25), `ENVELOPE=1` (envelope solver instead of the exact one),
 //! `MINTIME=0` (skip the minimum-time line), `CLUB=1` (also the shipped
 //! club circuit), `LAPS` (solver runs the minimum-time search may use),
-//! `ENVSEARCH=0` (the minimum-time search drives the full model, not the
-//! envelope), `KAPPA=1` (also `integral kappa^2 ds`, length and the
+//! `ENVSEARCH=1` (the minimum-time search drives the car's envelope, not
+//! the full model), `KAPPA=1` (also `integral kappa^2 ds`, length and the
 //! smallest and 5th-percentile edge clearance of apex's and the published
 //! line, both measured against the centreline file's raw edges).
 use apex::car::CarSpec;
@@ -138,7 +138,7 @@ fn main() {
                             max_laps: env("LAPS")
                                 .and_then(|v| v.parse().ok())
                                 .unwrap_or(raceline::MinTimeOptions::default().max_laps),
-                            envelope_search: env("ENVSEARCH").is_none_or(|v| v != "0"),
+                            envelope_search: env("ENVSEARCH").is_some_and(|v| v == "1"),
                             ..Default::default()
                         },
                     },

@@ -143,10 +143,14 @@ pub struct MinTimeOptions {
     /// less than this fraction of the lap time.
     pub tolerance: f64,
     /// Drive the search's laps on the car's g-g-V envelope
-    /// ([`crate::sim::SolveMode::Envelope`], tabulated once from the full model) even
-    /// when `sim` is exact: a lap costs about half as much. The start, the
-    /// returned line's lap time and the never-slower test always use `sim`
-    /// itself.
+    /// ([`crate::sim::SolveMode::Envelope`], tabulated once from the full
+    /// model) even when `sim` is exact: a lap costs about half as much.
+    /// The start, the returned line's lap time and the never-slower test
+    /// always use `sim` itself. Off by default: on the R 20 m hairpins
+    /// the GT3's envelope search ends with the apex early (-28 deg) where
+    /// the full model's finds the late apex of a power-limited car (+24
+    /// deg), both at 15.18 s: the lap time is flat in the apex there, and
+    /// the envelope's small differences from the full model decide.
     pub envelope_search: bool,
 }
 
@@ -156,7 +160,7 @@ impl Default for MinTimeOptions {
             step_m: 5.0,
             max_laps: 30,
             tolerance: 2e-5,
-            envelope_search: true,
+            envelope_search: false,
         }
     }
 }
