@@ -235,7 +235,9 @@ const TUM_MARGIN_M: f64 = -0.25;
 /// clearance would mean a defect in the clearance or the lap, both checked
 /// elsewhere). With the solver and tyre data of this revision Silverstone
 /// is 0.52 % faster, outside the two-sided band (the test prints
-/// every figure).
+/// every figure): a faster line, not more room, as the published line
+/// comes closer to the raw edges (0.47 m there) than apex's (0.74 m) and
+/// has the lower `integral kappa^2 ds` (README, racing lines).
 #[test]
 fn min_curvature_is_no_slower_than_the_published_tum_lines() {
     let Some(dir) = tum_dir() else { return };
