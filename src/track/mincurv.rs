@@ -35,8 +35,8 @@
 //! solved again (Heilmeier's "iterative" variant) until the offsets move
 //! less than 1 cm or the exact objective improves by less than 0.2 %, at
 //! most [`MAX_OUTER_ITERATIONS`] times; the best iterate by the exact
-//! (non-linearised) objective is returned (an iteration that made it
-//! worse does not stop the loop).
+//! (non-linearised) objective is returned (one iteration that made it
+//! worse does not stop the loop; [`STALL_ITERATIONS`] in a row do).
 
 use super::numeric::SymBand;
 
@@ -45,6 +45,9 @@ use super::numeric::SymBand;
 pub const DAMPING: [f64; 3] = [0.5, 0.25, 0.1];
 /// Outer re-linearisation iterations at most.
 pub const MAX_OUTER_ITERATIONS: usize = 8;
+/// Outer iterations in a row that do not lower the exact objective
+/// after which the search stops.
+pub const STALL_ITERATIONS: usize = 2;
 /// Primal-dual active-set iterations before the projected Newton method
 /// takes over.
 pub const PDAS_ITERATIONS: usize = 10;
@@ -126,6 +129,7 @@ pub fn optimise_weighted(
     let mut converged = true;
     let mut iterations = 0;
     let mut best = (objective(p, normal, &alpha, closed, &weight), alpha.clone());
+    let mut stalled = 0;
     for _ in 0..MAX_OUTER_ITERATIONS {
         iterations += 1;
         let (h, f) = assemble_weighted(p, normal, &alpha, closed, &weight);
@@ -158,12 +162,21 @@ pub fn optimise_weighted(
         let gain = (best.0 - j) / best.0.max(1e-300);
         if j < best.0 {
             best = (j, alpha.clone());
+            stalled = 0;
+        } else {
+            stalled += 1;
         }
         // Converged when the offsets settle, or when re-linearising no
         // longer buys 0.2 % of the objective (the remaining motion is along
         // nearly cost-free directions such as a line drifting across a
-        // straight).
-        if change < 0.01 || (iterations > 1 && (0.0..2e-3).contains(&gain)) {
+        // straight), or when [`STALL_ITERATIONS`] re-linearisations in a
+        // row found nothing better: started at (or next to) the optimum,
+        // the frozen-tangent step circles the exact optimum without
+        // reaching it (each such QP costs as much as a whole cold solve).
+        if change < 0.01
+            || (iterations > 1 && (0.0..2e-3).contains(&gain))
+            || stalled >= STALL_ITERATIONS
+        {
             break;
         }
     }
@@ -325,17 +338,32 @@ impl Penta {
         self.rows[i][(d + 2) as usize] += v;
     }
 
+    /// `H x`. Interior rows without index arithmetic (the product is
+    /// the QP's innermost kernel: every projected-Newton step and every
+    /// line-search trial takes one); the terms are summed in the same
+    /// order on every row, so the result does not depend on the path.
     fn mul(&self, x: &[f64]) -> Vec<f64> {
-        (0..self.n)
-            .map(|i| {
-                (-2..=2isize)
-                    .filter_map(|d| {
-                        self.neighbour(i, d)
-                            .map(|j| self.rows[i][(d + 2) as usize] * x[j])
-                    })
-                    .sum()
-            })
-            .collect()
+        let n = self.n;
+        let mut y = vec![0.0; n];
+        let edge = |i: usize| -> f64 {
+            let mut s = 0.0;
+            for d in -2..=2isize {
+                if let Some(j) = self.neighbour(i, d) {
+                    s += self.rows[i][(d + 2) as usize] * x[j];
+                }
+            }
+            s
+        };
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = if i >= 2 && i + 2 < n {
+                let r = &self.rows[i];
+                let w = &x[i - 2..i + 3];
+                r[0] * w[0] + r[1] * w[1] + r[2] * w[2] + r[3] * w[3] + r[4] * w[4]
+            } else {
+                edge(i)
+            };
+        }
+        y
     }
 }
 
