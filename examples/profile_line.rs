@@ -49,6 +49,13 @@ fn main() {
             ms(t),
             lap.lap_time_s
         );
+        let t = Instant::now();
+        let lap = sim.run_profile(&start.track, step).unwrap();
+        println!(
+            "one speed-profile lap at {step} m: {:.1} ms ({:.3} s)",
+            ms(t),
+            lap.lap_time_s
+        );
     }
     let t = Instant::now();
     let esim = Simulator::new(&car, SolveMode::Envelope);

@@ -124,3 +124,42 @@ fn the_lightest_car_laps_alike_at_every_step() {
         assert!((t - t02).abs() < 0.01 * t02, "{t02:.3} vs {t:.3} s");
     }
 }
+
+/// The speed-profile lap (`Simulator::run_profile`, what the racing line's
+/// minimum-time search drives) is the full lap without the tyre state: the
+/// same passes, so the same lap time and speeds to the last bit, and the
+/// same kind of limit at every station (which axle may differ: the full
+/// lap reads it from the station's more utilised axle, the profile from the
+/// passes' searches). Every shipped car on every shipped track.
+#[test]
+fn the_speed_profile_lap_is_the_full_lap_without_tyre_state() {
+    use apex::sim::{Limit, Simulator, SolveMode};
+    let kind = |l: Limit| match l {
+        Limit::Front | Limit::Rear => "axle",
+        Limit::Braking | Limit::BrakingFront | Limit::BrakingRear => "braking",
+        other => other.as_str(),
+    };
+    for (name, _) in EMBEDDED_CARS {
+        let car = CarSpec::embedded(name).unwrap().build().unwrap();
+        let sim = Simulator::new(&car, SolveMode::Exact);
+        for track_name in ["club", "skidpad", "acceleration", "autocross"] {
+            let track = apex::track::embedded(track_name).unwrap();
+            let full = sim.run(&track, 5.0).unwrap();
+            let prof = sim.run_profile(&track, 5.0).unwrap();
+            assert_eq!(full.lap_time_s, prof.lap_time_s, "{name} {track_name}");
+            assert_eq!(full.samples.len(), prof.samples.len());
+            for (a, b) in full.samples.iter().zip(&prof.samples) {
+                assert_eq!(a.v_mps, b.v_mps, "{name} {track_name} {} m", a.s_m);
+                assert_eq!(a.ax_mps2, b.ax_mps2);
+                assert_eq!(a.gear, b.gear);
+                assert_eq!(
+                    kind(a.limit),
+                    kind(b.limit),
+                    "{name} {track_name} at {:.0} m",
+                    a.s_m
+                );
+                assert!(b.alpha_f_deg.is_nan() && b.load_n[0].is_nan());
+            }
+        }
+    }
+}

@@ -205,7 +205,8 @@ struct Eval {
 }
 
 fn evaluate(c: &Corridor, sim: &Simulator, alpha: Vec<f64>, step_m: f64) -> Result<Eval, Error> {
-    let lap = sim.run(&c.line(&alpha, step_m, false), step_m)?;
+    // The search reads lap times, speeds and limits only: no tyre state.
+    let lap = sim.run_profile(&c.line(&alpha, step_m, false), step_m)?;
     Ok(Eval { alpha, lap })
 }
 
@@ -218,7 +219,7 @@ pub fn min_time(
     opts: &MinTimeOptions,
 ) -> Result<MinTimeLine, Error> {
     let full = sim;
-    let start_lap = sim.run(&start.track, opts.step_m)?;
+    let start_lap = sim.run_profile(&start.track, opts.step_m)?;
     let search = search_simulator(sim, opts);
     let sim = &search;
     let env = Envelope::probe(sim)?;

@@ -354,6 +354,31 @@ struct PassState {
     from_back: Vec<bool>,
 }
 
+impl PassState {
+    /// True where the lap runs at station `i`'s cornering limit (speed `v`).
+    fn at_corner_limit(&self, i: usize, v: f64) -> bool {
+        self.capped[i] && v >= self.vf[i] - 1e-9 && self.vlim[i].1 != Limit::TopSpeed
+    }
+
+    /// True where the backward pass (braking ahead) set station `i`'s
+    /// speed `v`, at road acceleration `ax`.
+    fn braking(&self, i: usize, v: f64, ax: f64) -> bool {
+        v < self.vf[i] - 1e-6
+            || (self.from_back[i]
+                && ax < 0.0
+                && !self.at_corner_limit(i, v)
+                && ax < self.accel[i].0 - 1e-9)
+    }
+}
+
+/// What the channels compute at each station: everything (the full
+/// operating point) or the speed profile only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Channels {
+    Full,
+    Profile,
+}
+
 impl Simulator {
     pub fn new(car: &Car, mode: SolveMode) -> Simulator {
         let model = VehicleModel::new(car);
@@ -385,6 +410,29 @@ impl Simulator {
 
     /// [`Simulator::run`], also returning what the solve cost.
     pub fn run_counted(&self, track: &Track, step_m: f64) -> Result<(Lap, SolveStats), Error> {
+        self.run_with(track, step_m, Channels::Full)
+    }
+
+    /// The lap's speed profile only: the same passes, lap time and speeds
+    /// as [`Simulator::run`], each station's distance, time, position,
+    /// curvature, speed, accelerations, gear and limit, but no tyre state
+    /// (slip angles, loads, utilisation, steer, throttle and brake are
+    /// NaN). The limit's axle is the one the passes' searches found
+    /// (`run` reads it from the more utilised axle of the station's own
+    /// state, so the two may name different axles where both are close).
+    /// For searches that only need lap times and speeds (the racing line's
+    /// minimum-time search), at about two thirds of a full lap's cost.
+    pub fn run_profile(&self, track: &Track, step_m: f64) -> Result<Lap, Error> {
+        self.run_with(track, step_m, Channels::Profile)
+            .map(|(lap, _)| lap)
+    }
+
+    fn run_with(
+        &self,
+        track: &Track,
+        step_m: f64,
+        channels: Channels,
+    ) -> Result<(Lap, SolveStats), Error> {
         // Bounded work: refuse more than `MAX_STATIONS` stations before
         // resampling allocates them.
         crate::track::checks::check_station_count("--step-m", "value", track.length_m, step_m)?;
@@ -406,6 +454,7 @@ impl Simulator {
                     top: self.top_speed_mps,
                 },
                 &mut hints,
+                channels,
             ),
             None => self.solve(
                 &course,
@@ -414,6 +463,7 @@ impl Simulator {
                     top: self.top_speed_mps,
                 },
                 &mut hints,
+                channels,
             ),
         }?;
         lap.solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -629,7 +679,13 @@ impl Simulator {
         w
     }
 
-    fn solve(&self, c: &Course, src: &dyn LimitSource, h: &mut Hints) -> Result<Lap, Error> {
+    fn solve(
+        &self,
+        c: &Course,
+        src: &dyn LimitSource,
+        h: &mut Hints,
+        channels: Channels,
+    ) -> Result<Lap, Error> {
         let tr = &c.tr;
         let n = tr.stations.len();
         let segments = if tr.closed { n } else { n - 1 };
@@ -659,7 +715,10 @@ impl Simulator {
                 t[j] = total;
             }
         }
-        let samples = self.channels(c, src, &mut p, &v, &t, h);
+        let samples = match channels {
+            Channels::Full => self.channels(c, src, &mut p, &v, &t, h),
+            Channels::Profile => self.profile(c, src, &mut p, &v, &t, h),
+        };
         let mut lap = Lap {
             source: LapSource::Simulated,
             car_name: self.car_name.clone(),
@@ -696,19 +755,12 @@ impl Simulator {
         let segments = if c.tr.closed { n } else { n - 1 };
         let mut samples: Vec<Sample> = Vec::with_capacity(n);
         for i in 0..n {
-            let j = if i < segments { (i + 1) % n } else { i };
-            let ax = if i < segments && c.ds[i] > 0.0 {
-                (v[j] * v[j] - v[i] * v[i]) / (2.0 * c.ds[i])
-            } else {
-                samples.last().map(|s| s.ax_mps2).unwrap_or(0.0)
-            };
+            let ax = station_accel(c, v, i, segments, samples.last());
             let cond = &c.conds[i];
             let ay = v[i] * v[i] * st[i].curvature_per_m;
             let state = m.evaluate_hinted(v[i], ax, ay, cond, h);
-            let at_corner_limit =
-                p.capped[i] && v[i] >= p.vf[i] - 1e-9 && p.vlim[i].1 != Limit::TopSpeed;
-            let braking = v[i] < p.vf[i] - 1e-6
-                || (p.from_back[i] && ax < 0.0 && !at_corner_limit && ax < p.accel[i].0 - 1e-9);
+            let at_corner_limit = p.at_corner_limit(i, v[i]);
+            let braking = p.braking(i, v[i], ax);
             // The braking edge at this station's own speed, searched only
             // where the backward pass did not leave it.
             let decel = |p: &mut PassState, h: &mut Hints| {
@@ -789,5 +841,83 @@ impl Simulator {
             });
         }
         samples
+    }
+
+    /// The channels of [`Simulator::run_profile`]: the speed profile and
+    /// the limit from the passes, no tyre state.
+    fn profile(
+        &self,
+        c: &Course,
+        src: &dyn LimitSource,
+        p: &mut PassState,
+        v: &[f64],
+        t: &[f64],
+        h: &mut Hints,
+    ) -> Vec<Sample> {
+        let m = &self.model;
+        let st = &c.tr.stations;
+        let n = st.len();
+        let segments = if c.tr.closed { n } else { n - 1 };
+        let mut samples: Vec<Sample> = Vec::with_capacity(n);
+        for i in 0..n {
+            let ax = station_accel(c, v, i, segments, samples.last());
+            let cond = &c.conds[i];
+            let fx_total = m.effective_mass_kg(v[i]) * ax + m.resistance_n(v[i], cond);
+            let braking = p.braking(i, v[i], ax);
+            // As in the channels, with the axle the passes' searches found.
+            let limit = if braking && fx_total >= 0.0 {
+                Limit::None
+            } else if p.at_corner_limit(i, v[i]) {
+                p.vlim[i].1
+            } else if braking {
+                if (p.decel[i].0 - v[i]).abs() > 1e-9 || p.decel[i].0.is_nan() {
+                    let (a, l) = src.decel(v[i], cond, h);
+                    p.decel[i] = (v[i], a, l);
+                }
+                p.decel[i].2
+            } else {
+                p.accel[i].1
+            };
+            let drive = m.drive(v[i]);
+            let nan = f64::NAN;
+            samples.push(Sample {
+                s_m: st[i].s_m,
+                t_s: t[i],
+                x_m: st[i].x_m,
+                y_m: st[i].y_m,
+                curvature_per_m: st[i].curvature_per_m,
+                v_mps: v[i],
+                ax_mps2: ax,
+                ay_mps2: v[i] * v[i] * st[i].curvature_per_m,
+                throttle: nan,
+                brake: nan,
+                gear: drive.gear,
+                rpm: drive.rpm,
+                alpha_f_deg: nan,
+                alpha_r_deg: nan,
+                alpha_f_peak_deg: nan,
+                alpha_r_peak_deg: nan,
+                steer_road_deg: nan,
+                steer_wheel_deg: nan,
+                load_n: [nan; 4],
+                limit,
+                util_front: nan,
+                util_rear: nan,
+            });
+        }
+        samples
+    }
+}
+
+/// Road acceleration at station `i` from the speeds either side,
+/// `(v_j^2 - v_i^2) / (2 ds)`; the previous station's at an open
+/// course's last station.
+fn station_accel(c: &Course, v: &[f64], i: usize, segments: usize, last: Option<&Sample>) -> f64 {
+    let n = v.len();
+    let j = if i < segments { (i + 1) % n } else { i };
+    if i < segments && c.ds[i] > 0.0 {
+        (v[j] * v[j] - v[i] * v[i]) / (2.0 * c.ds[i])
+    } else {
+        last.map(|s| s.ax_mps2).unwrap_or(0.0)
     }
 }
