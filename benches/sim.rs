@@ -100,6 +100,12 @@ fn bench(c: &mut Criterion) {
                 b.iter(|| simulate(black_box(car), black_box(&real), &opts).unwrap())
             });
         }
+        // The lap's speed profile only (no per-station tyre state): what
+        // the racing line's minimum-time search drives.
+        let exact = Simulator::new(&single, SolveMode::Exact);
+        g.bench_function("single-seater: speed-profile lap (run_profile)", |b| {
+            b.iter(|| exact.run_profile(black_box(&real), 5.0).unwrap())
+        });
         let env = Simulator::new(&single, SolveMode::Envelope);
         g.bench_function("single-seater: lap on a built envelope", |b| {
             b.iter(|| env.run(black_box(&real), 5.0).unwrap())
