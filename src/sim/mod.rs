@@ -715,10 +715,7 @@ impl Simulator {
                 t[j] = total;
             }
         }
-        let samples = match channels {
-            Channels::Full => self.channels(c, src, &mut p, &v, &t, h),
-            Channels::Profile => self.profile(c, src, &mut p, &v, &t, h),
-        };
+        let samples = self.channels(c, src, &mut p, &v, &t, h, channels);
         let mut lap = Lap {
             source: LapSource::Simulated,
             car_name: self.car_name.clone(),
@@ -737,9 +734,9 @@ impl Simulator {
         Ok(lap)
     }
 
-    /// The per-station channels: the full operating point at each
-    /// station's speed and acceleration, with the limit and the braking
-    /// edge the passes found.
+    /// The per-station channels ([`Channels`]), with the limit and the
+    /// braking edge the passes found.
+    #[allow(clippy::too_many_arguments)]
     fn channels(
         &self,
         c: &Course,
@@ -748,164 +745,180 @@ impl Simulator {
         v: &[f64],
         t: &[f64],
         h: &mut Hints,
+        kind: Channels,
     ) -> Vec<Sample> {
-        let m = &self.model;
-        let st = &c.tr.stations;
-        let n = st.len();
+        let n = c.tr.stations.len();
         let segments = if c.tr.closed { n } else { n - 1 };
         let mut samples: Vec<Sample> = Vec::with_capacity(n);
         for i in 0..n {
             let ax = station_accel(c, v, i, segments, samples.last());
-            let cond = &c.conds[i];
-            let ay = v[i] * v[i] * st[i].curvature_per_m;
-            let state = m.evaluate_hinted(v[i], ax, ay, cond, h);
-            let at_corner_limit = p.at_corner_limit(i, v[i]);
-            let braking = p.braking(i, v[i], ax);
-            // The braking edge at this station's own speed, searched only
-            // where the backward pass did not leave it.
-            let decel = |p: &mut PassState, h: &mut Hints| {
-                if (p.decel[i].0 - v[i]).abs() > 1e-9 || p.decel[i].0.is_nan() {
-                    let (a, l) = src.decel(v[i], cond, h);
-                    p.decel[i] = (v[i], a, l);
-                }
-                (p.decel[i].1, p.decel[i].2)
+            let sample = match kind {
+                Channels::Full => self.full_sample(c, src, p, (v, t), i, ax, h),
+                Channels::Profile => self.profile_sample(c, src, p, (v, t), i, ax, h),
             };
-            // The passes say what bounds the speed here (the cornering
-            // limit, braking, the tyres' traction, the engine); which axle
-            // is at its limit is read from the station's own state (the
-            // more utilised axle), so the label agrees with the channels.
-            // A cornering-limited station where the car already picks up
-            // throttle (the apex) keeps the axle that limits coasting.
-            let front_first = state.front.utilisation() >= state.rear.utilisation();
-            let by_use = |front: Limit, rear: Limit| if front_first { front } else { rear };
-            let limit = if braking && state.fx_total_n >= 0.0 {
-                // Below the forward speed for the braking ahead, but not
-                // braking yet (coasting into the braking zone): no limit.
-                Limit::None
-            } else if at_corner_limit {
-                if ax > 0.0 {
-                    p.vlim[i].1
-                } else {
-                    by_use(Limit::Front, Limit::Rear)
-                }
-            } else if braking {
-                match decel(p, h).1 {
-                    Limit::Braking => Limit::Braking,
-                    _ => by_use(Limit::BrakingFront, Limit::BrakingRear),
-                }
-            } else {
-                match p.accel[i].1 {
-                    Limit::Front | Limit::Rear => by_use(Limit::Front, Limit::Rear),
-                    other => other,
-                }
-            };
-            let bal = m.balance_hinted(&state, cond, ay, h);
-            let drive = m.drive(v[i]);
-            let need = state.fx_total_n;
-            let (throttle, brake) = if need >= 0.0 {
-                ((need / drive.force_n.max(1e-9)).clamp(0.0, 1.0), 0.0)
-            } else {
-                let fmax = -(m.effective_mass_kg(v[i]) * decel(p, h).0 + state.resistance_n);
-                (
-                    0.0,
-                    if fmax > 0.0 {
-                        (-need / fmax).clamp(0.0, 1.0)
-                    } else {
-                        1.0
-                    },
-                )
-            };
-            samples.push(Sample {
-                s_m: st[i].s_m,
-                t_s: t[i],
-                x_m: st[i].x_m,
-                y_m: st[i].y_m,
-                curvature_per_m: st[i].curvature_per_m,
-                v_mps: v[i],
-                ax_mps2: ax,
-                ay_mps2: ay,
-                throttle,
-                brake,
-                gear: drive.gear,
-                rpm: drive.rpm,
-                alpha_f_deg: bal.alpha_f_rad.to_degrees(),
-                alpha_r_deg: bal.alpha_r_rad.to_degrees(),
-                alpha_f_peak_deg: bal.alpha_f_peak_rad.to_degrees(),
-                alpha_r_peak_deg: bal.alpha_r_peak_rad.to_degrees(),
-                steer_road_deg: bal.steer_rad.to_degrees(),
-                steer_wheel_deg: bal.steer_rad.to_degrees() * m.steering_ratio,
-                load_n: VehicleModel::wheel_loads(&state, ay),
-                limit,
-                util_front: state.front.utilisation(),
-                util_rear: state.rear.utilisation(),
-            });
+            samples.push(sample);
         }
         samples
     }
 
-    /// The channels of [`Simulator::run_profile`]: the speed profile and
-    /// the limit from the passes, no tyre state.
-    fn profile(
+    /// Station `i`'s full operating point at its speed and acceleration
+    /// `ax`: loads, slip angles, steer, utilisation, throttle and brake.
+    #[allow(clippy::too_many_arguments)]
+    fn full_sample(
         &self,
         c: &Course,
         src: &dyn LimitSource,
         p: &mut PassState,
-        v: &[f64],
-        t: &[f64],
+        (v, t): (&[f64], &[f64]),
+        i: usize,
+        ax: f64,
         h: &mut Hints,
-    ) -> Vec<Sample> {
+    ) -> Sample {
         let m = &self.model;
         let st = &c.tr.stations;
-        let n = st.len();
-        let segments = if c.tr.closed { n } else { n - 1 };
-        let mut samples: Vec<Sample> = Vec::with_capacity(n);
-        for i in 0..n {
-            let ax = station_accel(c, v, i, segments, samples.last());
-            let cond = &c.conds[i];
-            let fx_total = m.effective_mass_kg(v[i]) * ax + m.resistance_n(v[i], cond);
-            let braking = p.braking(i, v[i], ax);
-            // As in the channels, with the axle the passes' searches found.
-            let limit = if braking && fx_total >= 0.0 {
-                Limit::None
-            } else if p.at_corner_limit(i, v[i]) {
+        let cond = &c.conds[i];
+        let ay = v[i] * v[i] * st[i].curvature_per_m;
+        let state = m.evaluate_hinted(v[i], ax, ay, cond, h);
+        let at_corner_limit = p.at_corner_limit(i, v[i]);
+        let braking = p.braking(i, v[i], ax);
+        // The braking edge at this station's own speed, searched only
+        // where the backward pass did not leave it.
+        let decel = |p: &mut PassState, h: &mut Hints| {
+            if (p.decel[i].0 - v[i]).abs() > 1e-9 || p.decel[i].0.is_nan() {
+                let (a, l) = src.decel(v[i], cond, h);
+                p.decel[i] = (v[i], a, l);
+            }
+            (p.decel[i].1, p.decel[i].2)
+        };
+        // The passes say what bounds the speed here (the cornering
+        // limit, braking, the tyres' traction, the engine); which axle
+        // is at its limit is read from the station's own state (the
+        // more utilised axle), so the label agrees with the channels.
+        // A cornering-limited station where the car already picks up
+        // throttle (the apex) keeps the axle that limits coasting.
+        let front_first = state.front.utilisation() >= state.rear.utilisation();
+        let by_use = |front: Limit, rear: Limit| if front_first { front } else { rear };
+        let limit = if braking && state.fx_total_n >= 0.0 {
+            // Below the forward speed for the braking ahead, but not
+            // braking yet (coasting into the braking zone): no limit.
+            Limit::None
+        } else if at_corner_limit {
+            if ax > 0.0 {
                 p.vlim[i].1
-            } else if braking {
-                if (p.decel[i].0 - v[i]).abs() > 1e-9 || p.decel[i].0.is_nan() {
-                    let (a, l) = src.decel(v[i], cond, h);
-                    p.decel[i] = (v[i], a, l);
-                }
-                p.decel[i].2
             } else {
-                p.accel[i].1
-            };
-            let drive = m.drive(v[i]);
-            let nan = f64::NAN;
-            samples.push(Sample {
-                s_m: st[i].s_m,
-                t_s: t[i],
-                x_m: st[i].x_m,
-                y_m: st[i].y_m,
-                curvature_per_m: st[i].curvature_per_m,
-                v_mps: v[i],
-                ax_mps2: ax,
-                ay_mps2: v[i] * v[i] * st[i].curvature_per_m,
-                throttle: nan,
-                brake: nan,
-                gear: drive.gear,
-                rpm: drive.rpm,
-                alpha_f_deg: nan,
-                alpha_r_deg: nan,
-                alpha_f_peak_deg: nan,
-                alpha_r_peak_deg: nan,
-                steer_road_deg: nan,
-                steer_wheel_deg: nan,
-                load_n: [nan; 4],
-                limit,
-                util_front: nan,
-                util_rear: nan,
-            });
+                by_use(Limit::Front, Limit::Rear)
+            }
+        } else if braking {
+            match decel(p, h).1 {
+                Limit::Braking => Limit::Braking,
+                _ => by_use(Limit::BrakingFront, Limit::BrakingRear),
+            }
+        } else {
+            match p.accel[i].1 {
+                Limit::Front | Limit::Rear => by_use(Limit::Front, Limit::Rear),
+                other => other,
+            }
+        };
+        let bal = m.balance_hinted(&state, cond, ay, h);
+        let drive = m.drive(v[i]);
+        let need = state.fx_total_n;
+        let (throttle, brake) = if need >= 0.0 {
+            ((need / drive.force_n.max(1e-9)).clamp(0.0, 1.0), 0.0)
+        } else {
+            let fmax = -(m.effective_mass_kg(v[i]) * decel(p, h).0 + state.resistance_n);
+            (
+                0.0,
+                if fmax > 0.0 {
+                    (-need / fmax).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                },
+            )
+        };
+        Sample {
+            s_m: st[i].s_m,
+            t_s: t[i],
+            x_m: st[i].x_m,
+            y_m: st[i].y_m,
+            curvature_per_m: st[i].curvature_per_m,
+            v_mps: v[i],
+            ax_mps2: ax,
+            ay_mps2: ay,
+            throttle,
+            brake,
+            gear: drive.gear,
+            rpm: drive.rpm,
+            alpha_f_deg: bal.alpha_f_rad.to_degrees(),
+            alpha_r_deg: bal.alpha_r_rad.to_degrees(),
+            alpha_f_peak_deg: bal.alpha_f_peak_rad.to_degrees(),
+            alpha_r_peak_deg: bal.alpha_r_peak_rad.to_degrees(),
+            steer_road_deg: bal.steer_rad.to_degrees(),
+            steer_wheel_deg: bal.steer_rad.to_degrees() * m.steering_ratio,
+            load_n: VehicleModel::wheel_loads(&state, ay),
+            limit,
+            util_front: state.front.utilisation(),
+            util_rear: state.rear.utilisation(),
         }
-        samples
+    }
+
+    /// Station `i` of [`Simulator::run_profile`]: the speed profile and
+    /// the limit from the passes, no tyre state.
+    #[allow(clippy::too_many_arguments)]
+    fn profile_sample(
+        &self,
+        c: &Course,
+        src: &dyn LimitSource,
+        p: &mut PassState,
+        (v, t): (&[f64], &[f64]),
+        i: usize,
+        ax: f64,
+        h: &mut Hints,
+    ) -> Sample {
+        let m = &self.model;
+        let st = &c.tr.stations;
+        let cond = &c.conds[i];
+        let fx_total = m.effective_mass_kg(v[i]) * ax + m.resistance_n(v[i], cond);
+        let braking = p.braking(i, v[i], ax);
+        // As in the channels, with the axle the passes' searches found.
+        let limit = if braking && fx_total >= 0.0 {
+            Limit::None
+        } else if p.at_corner_limit(i, v[i]) {
+            p.vlim[i].1
+        } else if braking {
+            if (p.decel[i].0 - v[i]).abs() > 1e-9 || p.decel[i].0.is_nan() {
+                let (a, l) = src.decel(v[i], cond, h);
+                p.decel[i] = (v[i], a, l);
+            }
+            p.decel[i].2
+        } else {
+            p.accel[i].1
+        };
+        let drive = m.drive(v[i]);
+        let nan = f64::NAN;
+        Sample {
+            s_m: st[i].s_m,
+            t_s: t[i],
+            x_m: st[i].x_m,
+            y_m: st[i].y_m,
+            curvature_per_m: st[i].curvature_per_m,
+            v_mps: v[i],
+            ax_mps2: ax,
+            ay_mps2: v[i] * v[i] * st[i].curvature_per_m,
+            throttle: nan,
+            brake: nan,
+            gear: drive.gear,
+            rpm: drive.rpm,
+            alpha_f_deg: nan,
+            alpha_r_deg: nan,
+            alpha_f_peak_deg: nan,
+            alpha_r_peak_deg: nan,
+            steer_road_deg: nan,
+            steer_wheel_deg: nan,
+            load_n: [nan; 4],
+            limit,
+            util_front: nan,
+            util_rear: nan,
+        }
     }
 }
 
