@@ -369,6 +369,23 @@ impl PassState {
                 && !self.at_corner_limit(i, v)
                 && ax < self.accel[i].0 - 1e-9)
     }
+
+    /// The braking edge `(acceleration, limit)` at station `i`'s own speed
+    /// `v`, searched only where the backward pass did not leave it.
+    fn braking_edge(
+        &mut self,
+        i: usize,
+        v: f64,
+        cond: &Conditions,
+        src: &dyn LimitSource,
+        h: &mut Hints,
+    ) -> (f64, Limit) {
+        if (self.decel[i].0 - v).abs() > 1e-9 || self.decel[i].0.is_nan() {
+            let (a, l) = src.decel(v, cond, h);
+            self.decel[i] = (v, a, l);
+        }
+        (self.decel[i].1, self.decel[i].2)
+    }
 }
 
 /// What the channels compute at each station: everything (the full
@@ -781,15 +798,7 @@ impl Simulator {
         let state = m.evaluate_hinted(v[i], ax, ay, cond, h);
         let at_corner_limit = p.at_corner_limit(i, v[i]);
         let braking = p.braking(i, v[i], ax);
-        // The braking edge at this station's own speed, searched only
-        // where the backward pass did not leave it.
-        let decel = |p: &mut PassState, h: &mut Hints| {
-            if (p.decel[i].0 - v[i]).abs() > 1e-9 || p.decel[i].0.is_nan() {
-                let (a, l) = src.decel(v[i], cond, h);
-                p.decel[i] = (v[i], a, l);
-            }
-            (p.decel[i].1, p.decel[i].2)
-        };
+        let decel = |p: &mut PassState, h: &mut Hints| p.braking_edge(i, v[i], cond, src, h);
         // The passes say what bounds the speed here (the cornering
         // limit, braking, the tyres' traction, the engine); which axle
         // is at its limit is read from the station's own state (the
@@ -885,11 +894,7 @@ impl Simulator {
         } else if p.at_corner_limit(i, v[i]) {
             p.vlim[i].1
         } else if braking {
-            if (p.decel[i].0 - v[i]).abs() > 1e-9 || p.decel[i].0.is_nan() {
-                let (a, l) = src.decel(v[i], cond, h);
-                p.decel[i] = (v[i], a, l);
-            }
-            p.decel[i].2
+            p.braking_edge(i, v[i], cond, src, h).1
         } else {
             p.accel[i].1
         };
