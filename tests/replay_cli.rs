@@ -4,33 +4,12 @@
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 mod replay_support;
-use replay_support::motec_sample;
-
-fn apex(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_apex"))
-        .args(args)
-        .output()
-        .expect("run apex")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = apex(args);
-    assert!(
-        out.status.success(),
-        "apex {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use replay_support::{apex, motec_sample, ok};
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("apex-replay-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    replay_support::tmp_dir("replay", name)
 }
 
 #[test]

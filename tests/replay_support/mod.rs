@@ -443,3 +443,30 @@ pub fn motec_sample() -> Option<PathBuf> {
     }
     found
 }
+
+/// Run the apex binary with `args`.
+pub fn apex(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_apex"))
+        .args(args)
+        .output()
+        .expect("run apex")
+}
+
+/// Run apex, assert it succeeded, and return its standard output.
+pub fn ok(args: &[&str]) -> String {
+    let out = apex(args);
+    assert!(
+        out.status.success(),
+        "apex {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// A fresh, empty temporary folder `apex-{prefix}-{pid}-{name}`.
+pub fn tmp_dir(prefix: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("apex-{prefix}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
