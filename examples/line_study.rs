@@ -8,7 +8,8 @@
 //! circuits). Environment: `MARGIN` (line clearance beyond half the car,
 //! default the TUM published lines' 0.75 m edge clearance for a 2 m car,
 //! i.e. -0.25), `ENVELOPE=1` (envelope solver instead of the exact one),
-//! `MINTIME=0` (skip the minimum-time line), `CLUB=1` (also the shipped
+//! `STEP` (the laps' station spacing, default 5 m; the lines do not
+//! depend on it), `MINTIME=0` (skip the minimum-time line), `CLUB=1` (also the shipped
 //! club circuit), `LAPS` (solver runs the minimum-time search may use),
 //! `ENVSEARCH=1` (the minimum-time search drives the car's envelope, not
 //! the full model), `KAPPA=1` (also `integral kappa^2 ds`, length and the
@@ -76,8 +77,11 @@ fn main() {
             let t0 = Instant::now();
             let mc = raceline::solve(&corridor, &sim, &LineOptions::default()).unwrap();
             let t_mc = t0.elapsed().as_secs_f64();
-            let a = sim.run(&mc.track, 5.0).unwrap().lap_time_s;
-            let b = tum_rl.as_ref().map(|t| sim.run(t, 5.0).unwrap().lap_time_s);
+            let step: f64 = env("STEP").and_then(|v| v.parse().ok()).unwrap_or(5.0);
+            let a = sim.run(&mc.track, step).unwrap().lap_time_s;
+            let b = tum_rl
+                .as_ref()
+                .map(|t| sim.run(t, step).unwrap().lap_time_s);
             let vs = b.map_or("-".into(), |b| format!("{:+.2} %", (a / b - 1.0) * 100.0));
             if env("KAPPA").is_some_and(|v| v == "1") {
                 let k2 = |t: &apex::track::Track| -> f64 {
@@ -145,7 +149,7 @@ fn main() {
                 )
                 .unwrap();
                 let t_mt = t0.elapsed().as_secs_f64();
-                let c = sim.run(&mt.track, 5.0).unwrap().lap_time_s;
+                let c = sim.run(&mt.track, step).unwrap().lap_time_s;
                 row += &format!(
                     " | {c:.3} ({:+.2} %) | {:.0}",
                     (c / a - 1.0) * 100.0,

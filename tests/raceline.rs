@@ -229,17 +229,16 @@ fn tum_dir() -> Option<PathBuf> {
 /// m): for a 2 m car, half the car less 0.25 m.
 const TUM_MARGIN_M: f64 = -0.25;
 
-/// The issue asks for apex's line within 0.5 % of the published one. What
-/// is asserted: never more than 0.5 % slower, and never more than 1 %
-/// faster (a line much faster than the published one in the same
-/// clearance would mean a defect in the clearance or the lap, both checked
-/// elsewhere). With the solver and tyre data of this revision Silverstone
-/// is 0.52 % faster, outside the issue's two-sided band (the test prints
-/// every figure): a faster line, not more room, as the published line
-/// comes closer to the raw edges (0.47 m there) than apex's (0.74 m) and
-/// has the lower `integral kappa^2 ds` (README, racing lines).
+/// The issue asks for apex's line within 0.5 % of the published one,
+/// both driven by the 2017 F1-class car. The laps are compared at 1 m
+/// stations, where the gap has converged (within 0.012 % of its 0.5 m
+/// figure on all five circuits): at the default 5 m the two lines carry
+/// different discretisation errors (from 5 m to 0.5 m the published
+/// line's lap drops 0.32-0.53 %, apex's 0.23-0.33 %), of the order of the
+/// band itself (Silverstone -0.52 % at 5 m, -0.43 % at 1 m). The 5 m
+/// figures are printed too.
 #[test]
-fn min_curvature_is_no_slower_than_the_published_tum_lines() {
+fn min_curvature_is_within_half_a_percent_of_the_published_tum_lines() {
     let Some(dir) = tum_dir() else { return };
     let f1 = car("f1-2017");
     let sim = Simulator::new(&f1, SolveMode::Exact);
@@ -253,16 +252,17 @@ fn min_curvature_is_no_slower_than_the_published_tum_lines() {
         let read = |sub: &str| std::fs::read_to_string(dir.join(sub).join(format!("{name}.csv")));
         let imp = tum::import_centreline(name, &read("tracks").unwrap(), &opts).unwrap();
         let published = tum::import_raceline(name, &read("racelines").unwrap()).unwrap();
-        let ours = sim.run(&imp.raceline, 5.0).unwrap().lap_time_s;
-        let theirs = sim.run(&published, 5.0).unwrap().lap_time_s;
+        let lap = |t: &Track, step_m: f64| sim.run(t, step_m).unwrap().lap_time_s;
+        let (ours, theirs) = (lap(&imp.raceline, 1.0), lap(&published, 1.0));
         let d = (ours / theirs - 1.0) * 100.0;
-        eprintln!("{name}: apex {ours:.3} s, TUM {theirs:.3} s ({d:+.2} %)");
+        let d5 = (lap(&imp.raceline, 5.0) / lap(&published, 5.0) - 1.0) * 100.0;
+        eprintln!("{name}: apex {ours:.3} s, TUM {theirs:.3} s ({d:+.2} %; {d5:+.2} % at 5 m)");
         gaps.push((name, ours, theirs, d));
     }
     for (name, ours, theirs, d) in gaps {
         assert!(
-            (-1.0..=0.5).contains(&d),
-            "{name}: the 2017 F1-class car laps apex's line in {ours:.3} s, the published one in {theirs:.3} s ({d:+.2} %)"
+            d.abs() <= 0.5,
+            "{name}: the 2017 F1-class car laps apex's line in {ours:.3} s, the published one in {theirs:.3} s ({d:+.2} %, 1 m stations)"
         );
     }
 }
