@@ -60,12 +60,19 @@ pub struct Edge {
     pub axle: Option<Axle>,
 }
 
-/// Whether `curves` can give `fy`: decided from the bounds
-/// `max(D_in, D_out) <= capacity <= D_in + D_out` (each curve is positive
-/// for positive slip) where they suffice, else by the capacity search.
+/// Whether an axle whose tyres' lateral peaks are `d` can give `fy`:
+/// decided from the bounds `max(D_in, D_out) <= capacity <= D_in + D_out`
+/// (each curve is positive for positive slip) where they suffice, else by
+/// the capacity search of the curves `curves()` builds (only then: most
+/// checks need no curve).
 #[inline]
-fn lateral_ok(curves: &AxleCurves, fy: f64, i: usize, hints: &mut Hints) -> bool {
-    let d = curves.0.map(|c| c.map(|c| c.d).unwrap_or(0.0));
+fn lateral_ok(
+    d: [f64; 2],
+    fy: f64,
+    i: usize,
+    hints: &mut Hints,
+    curves: impl FnOnce() -> AxleCurves,
+) -> bool {
     if fy <= d[0].max(d[1]) {
         return true;
     }
@@ -73,7 +80,7 @@ fn lateral_ok(curves: &AxleCurves, fy: f64, i: usize, hints: &mut Hints) -> bool
         return false;
     }
     hints.evaluations += 1;
-    hints.capacity(i, curves).force_n >= fy
+    hints.capacity(i, &curves()).force_n >= fy
 }
 
 /// Most iterations of any search (the ITP bound for the widest bracket is
@@ -584,8 +591,11 @@ impl VehicleModel {
     /// acceleration `v^2 kappa`).
     pub fn coasting_feasible(&self, v: f64, cond: &Conditions, hints: &mut Hints) -> bool {
         let st = self.stage(v, v * v * cond.curvature_per_m, cond);
-        let axles = self.axles(&st, -st.resistance_n / st.meff_kg);
-        (0..2).all(|i| lateral_ok(&axles.axle[i].pure, axles.fy[i], i, hints))
+        let lc = self.load_case(&st, -st.resistance_n / st.meff_kg);
+        (0..2).all(|i| {
+            let d = self.lateral_peaks(&st, i, lc.fz[i], [1.0; 2]);
+            lateral_ok(d, lc.fy[i], i, hints, || self.pure_curves(&st, i, lc.fz[i]))
+        })
     }
 
     /// True when the tyres can give road acceleration `ax` at `v` and path
@@ -600,20 +610,25 @@ impl VehicleModel {
         hints: &mut Hints,
     ) -> bool {
         let st = self.stage(v, ay, cond);
-        let axles = self.axles(&st, ax);
-        let f = axles.fx_total_n.max(0.0);
+        let lc = self.load_case(&st, ax);
+        let f = lc.fx_total_n.max(0.0);
         (0..2).all(|i| {
-            let load = &axles.axle[i];
-            if self.drive_share(i) <= 0.0 || f <= 0.0 {
-                return lateral_ok(&load.pure, axles.fy[i], i, hints);
-            }
-            let (fx, excess) = self.drive_forces(i, f, load.fx_max);
-            if excess > 0.0 {
-                return false;
-            }
-            let t = self.tyre(Axle::from_index(i));
-            let k = [0, 1].map(|j| t.ellipse_derate(fx[j], load.fx_max[j]));
-            lateral_ok(&load.pure.scaled(k), axles.fy[i], i, hints)
+            let (fz, fx_max) = (lc.fz[i], lc.fx_max[i]);
+            let k = if self.drive_share(i) <= 0.0 || f <= 0.0 {
+                [1.0; 2]
+            } else {
+                let (fx, excess) = self.drive_forces(i, f, fx_max);
+                if excess > 0.0 {
+                    return false;
+                }
+                let t = self.tyre(Axle::from_index(i));
+                [0, 1].map(|j| t.ellipse_derate(fx[j], fx_max[j]))
+            };
+            let d = self.lateral_peaks(&st, i, fz, k);
+            lateral_ok(d, lc.fy[i], i, hints, || {
+                let pure = self.pure_curves(&st, i, fz);
+                if k == [1.0; 2] { pure } else { pure.scaled(k) }
+            })
         })
     }
 

@@ -376,6 +376,20 @@ pub struct Axles {
     pub fx_total_n: f64,
 }
 
+/// Both axles at a longitudinal acceleration without the lateral curves:
+/// `[front, rear][inner, outer]` loads and longitudinal peaks, the lateral
+/// demand and the differential's moment (see [`VehicleModel::load_case`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LoadCase {
+    pub fz: [[f64; 2]; 2],
+    pub fx_max: [[f64; 2]; 2],
+    /// Lateral demand [N], front and rear.
+    pub fy: [f64; 2],
+    pub diff_moment_nm: f64,
+    /// Tyre longitudinal force needed [N] (+ drive, - brake).
+    pub fx_total_n: f64,
+}
+
 /// The friction-ellipse derate `(1 - u^n)^(1/n)` of a tyre at longitudinal
 /// utilisation `u` (Milliken RCVD ch. 2), 0 beyond the peak.
 #[inline]
@@ -656,48 +670,76 @@ impl VehicleModel {
 
     /// Stage 3 at road acceleration `ax`: loads, the tyres' pure curves and
     /// longitudinal peaks, the differential's yaw moment and the lateral
-    /// demand from yaw equilibrium `F_yf = (m ay b + M_d)/L`,
-    /// `F_yr = (m ay a - M_d)/L`. `M_d` resists the turn: a locked or
-    /// limited-slip axle drags its inner wheel forward,
-    /// `dFx = lock * min(C_x(F_z,in) t kappa, F_x,max,in)`, `M_d = dFx t/2`.
+    /// demand ([`VehicleModel::load_case`] with the lateral curves).
     #[inline]
     pub fn axles(&self, st: &Stage, ax: f64) -> Axles {
-        let (fzf, fzr) = self.split_loads(self.axle_loads_at(st.axle_load0, ax), st.transfer);
+        let lc = self.load_case(st, ax);
         let grip = st.grip;
-        let load = |t: &Tyre, fz: [f64; 2], cf: [(f64, f64); 2]| AxleLoad {
+        let load = |t: &Tyre, fz: [f64; 2], fx_max: [f64; 2], cf: [(f64, f64); 2]| AxleLoad {
             fz,
-            fx_max: [
-                t.fx_max_with(fz[0], cf[0].1) * grip,
-                t.fx_max_with(fz[1], cf[1].1) * grip,
-            ],
+            fx_max,
             pure: AxleCurves([
                 LateralCurve::with_camber_factor(t, fz[0], cf[0].0, grip),
                 LateralCurve::with_camber_factor(t, fz[1], cf[1].0, grip),
             ]),
         };
-        let axle = [
-            load(&self.tyre_front, fzf, st.camber_factor[0]),
-            load(&self.tyre_rear, fzr, st.camber_factor[1]),
+        Axles {
+            ax,
+            axle: [
+                load(
+                    &self.tyre_front,
+                    lc.fz[0],
+                    lc.fx_max[0],
+                    st.camber_factor[0],
+                ),
+                load(&self.tyre_rear, lc.fz[1], lc.fx_max[1], st.camber_factor[1]),
+            ],
+            fy: lc.fy,
+            diff_moment_nm: lc.diff_moment_nm,
+            fx_total_n: lc.fx_total_n,
+        }
+    }
+
+    /// Stage 3 without the lateral curves (what a feasibility check needs
+    /// first: the curves' peaks settle most checks without their slopes):
+    /// loads, longitudinal peaks, the differential's yaw moment and the
+    /// lateral demand from yaw equilibrium `F_yf = (m ay b + M_d)/L`,
+    /// `F_yr = (m ay a - M_d)/L`. `M_d` resists the turn: a locked or
+    /// limited-slip axle drags its inner wheel forward,
+    /// `dFx = lock * min(C_x(F_z,in) t kappa, F_x,max,in)`, `M_d = dFx t/2`.
+    #[inline]
+    pub fn load_case(&self, st: &Stage, ax: f64) -> LoadCase {
+        let (fzf, fzr) = self.split_loads(self.axle_loads_at(st.axle_load0, ax), st.transfer);
+        let grip = st.grip;
+        let peak = |t: &Tyre, fz: [f64; 2], cf: [(f64, f64); 2]| {
+            [
+                t.fx_max_with(fz[0], cf[0].1) * grip,
+                t.fx_max_with(fz[1], cf[1].1) * grip,
+            ]
+        };
+        let fz = [fzf, fzr];
+        let fx_max = [
+            peak(&self.tyre_front, fzf, st.camber_factor[0]),
+            peak(&self.tyre_rear, fzr, st.camber_factor[1]),
         ];
         let mut md = 0.0;
         if self.locking > 0.0 && st.kappa_abs > 0.0 {
-            for (i, (a, track)) in axle
-                .iter()
-                .zip([self.track_front_m, self.track_rear_m])
+            for (i, track) in [self.track_front_m, self.track_rear_m]
+                .into_iter()
                 .enumerate()
             {
-                if self.drive_share(i) > 0.0 && a.fz[0] > 0.0 {
+                if self.drive_share(i) > 0.0 && fz[i][0] > 0.0 {
                     let t = self.tyre(Axle::from_index(i));
                     let dfx = self.locking
-                        * (t.slip_stiffness(a.fz[0]) * track * st.kappa_abs).min(a.fx_max[0]);
+                        * (t.slip_stiffness(fz[i][0]) * track * st.kappa_abs).min(fx_max[i][0]);
                     md += dfx * track / 2.0;
                 }
             }
         }
         let (m, l) = (self.mass_kg, self.wheelbase_m);
-        Axles {
-            ax,
-            axle,
+        LoadCase {
+            fz,
+            fx_max,
             fy: [
                 ((m * st.ay_abs * self.b_m + md) / l).max(0.0),
                 ((m * st.ay_abs * self.a_m - md) / l).max(0.0),
@@ -705,6 +747,34 @@ impl VehicleModel {
             diff_moment_nm: md,
             fx_total_n: st.meff_kg * ax + st.resistance_n,
         }
+    }
+
+    /// Lateral peaks `D` [N] of axle `i`'s two tyres at loads `fz`, each
+    /// scaled by its derate `k`: the `d` of the curves
+    /// [`VehicleModel::axles`] builds, scaled as [`AxleCurves::scaled`]
+    /// scales them (0 for an absent curve), without their slopes.
+    #[inline]
+    pub fn lateral_peaks(&self, st: &Stage, i: usize, fz: [f64; 2], k: [f64; 2]) -> [f64; 2] {
+        let t = self.tyre(Axle::from_index(i));
+        let grip = st.grip;
+        [0, 1].map(|j| {
+            if fz[j] <= 0.0 || grip <= 0.0 || k[j] <= 0.0 {
+                return 0.0;
+            }
+            let d = t.fy_max_with(fz[j], st.camber_factor[i][j].0).max(1e-9) * grip;
+            d * k[j]
+        })
+    }
+
+    /// Axle `i`'s pure lateral curves at loads `fz` (as in [`VehicleModel::axles`]).
+    #[inline]
+    pub fn pure_curves(&self, st: &Stage, i: usize, fz: [f64; 2]) -> AxleCurves {
+        let t = self.tyre(Axle::from_index(i));
+        let cf = st.camber_factor[i];
+        AxleCurves([
+            LateralCurve::with_camber_factor(t, fz[0], cf[0].0, st.grip),
+            LateralCurve::with_camber_factor(t, fz[1], cf[1].0, st.grip),
+        ])
     }
 
     /// Each tyre's longitudinal peak [N] at road acceleration `ax`,
