@@ -154,12 +154,14 @@ impl LimitSource for Exact<'_> {
 
     fn accel(&self, v: f64, cond: &Conditions, h: &mut Hints) -> (f64, Limit) {
         let m = self.model;
-        let ay = v * v * cond.curvature_per_m;
-        let power = m.max_accel_power(v, cond);
-        if m.traction_feasible(v, ay, power, cond, h) {
+        // One stage (gear, resistance, loads' lateral part) for the engine
+        // limit, the feasibility check and the edge search.
+        let st = m.stage(v, v * v * cond.curvature_per_m, cond);
+        let power = (st.drive.force_n - st.resistance_n) / st.meff_kg;
+        if m.traction_feasible_staged(&st, power, h) {
             return (power, power_limit(power));
         }
-        let Edge { ax, axle } = m.traction_edge(v, ay, cond, h);
+        let Edge { ax, axle } = m.traction_edge_staged(&st, h);
         if power < ax {
             (power, power_limit(power))
         } else {
@@ -795,7 +797,10 @@ impl Simulator {
         let st = &c.tr.stations;
         let cond = &c.conds[i];
         let ay = v[i] * v[i] * st[i].curvature_per_m;
-        let state = m.evaluate_hinted(v[i], ax, ay, cond, h);
+        // The stage holds the gear and effective mass the throttle and
+        // brake channels need too.
+        let stage = m.stage(v[i], ay, cond);
+        let state = m.evaluate_staged(&stage, ax, h);
         let at_corner_limit = p.at_corner_limit(i, v[i]);
         let braking = p.braking(i, v[i], ax);
         let decel = |p: &mut PassState, h: &mut Hints| p.braking_edge(i, v[i], cond, src, h);
@@ -829,12 +834,12 @@ impl Simulator {
             }
         };
         let bal = m.balance_hinted(&state, cond, ay, h);
-        let drive = m.drive(v[i]);
+        let drive = stage.drive;
         let need = state.fx_total_n;
         let (throttle, brake) = if need >= 0.0 {
             ((need / drive.force_n.max(1e-9)).clamp(0.0, 1.0), 0.0)
         } else {
-            let fmax = -(m.effective_mass_kg(v[i]) * decel(p, h).0 + state.resistance_n);
+            let fmax = -(stage.meff_kg * decel(p, h).0 + state.resistance_n);
             (
                 0.0,
                 if fmax > 0.0 {
@@ -886,7 +891,8 @@ impl Simulator {
         let m = &self.model;
         let st = &c.tr.stations;
         let cond = &c.conds[i];
-        let fx_total = m.effective_mass_kg(v[i]) * ax + m.resistance_n(v[i], cond);
+        let drive = m.drive(v[i]);
+        let fx_total = m.mass_kg * (1.0 + drive.mass_factor) * ax + m.resistance_n(v[i], cond);
         let braking = p.braking(i, v[i], ax);
         // As in the channels, with the axle the passes' searches found.
         let limit = if braking && fx_total >= 0.0 {
@@ -898,7 +904,6 @@ impl Simulator {
         } else {
             p.accel[i].1
         };
-        let drive = m.drive(v[i]);
         let nan = f64::NAN;
         Sample {
             s_m: st[i].s_m,

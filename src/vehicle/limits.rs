@@ -381,9 +381,14 @@ impl VehicleModel {
     /// and the axle that limits it. The coasting acceleration when even
     /// that is beyond the tyres.
     pub fn traction_edge(&self, v: f64, ay: f64, cond: &Conditions, hints: &mut Hints) -> Edge {
-        let st = self.stage(v, ay, cond);
+        self.traction_edge_staged(&self.stage(v, ay, cond), hints)
+    }
+
+    /// [`VehicleModel::traction_edge`] at a built stage.
+    pub fn traction_edge_staged(&self, st: &Stage, hints: &mut Hints) -> Edge {
+        let st = *st;
         let coast = -st.resistance_n / st.meff_kg;
-        let far = coast + self.accel_bound(v, cond.grip);
+        let far = coast + self.accel_bound(st.v, st.grip);
         // Near the last edge, where the lateral demand bound it: secant
         // steps on the smooth lateral margin, abandoned as soon as a driven
         // tyre would pass its longitudinal peak.
@@ -609,8 +614,12 @@ impl VehicleModel {
         cond: &Conditions,
         hints: &mut Hints,
     ) -> bool {
-        let st = self.stage(v, ay, cond);
-        let lc = self.load_case(&st, ax);
+        self.traction_feasible_staged(&self.stage(v, ay, cond), ax, hints)
+    }
+
+    /// [`VehicleModel::traction_feasible`] at a built stage.
+    pub fn traction_feasible_staged(&self, st: &Stage, ax: f64, hints: &mut Hints) -> bool {
+        let lc = self.load_case(st, ax);
         let f = lc.fx_total_n.max(0.0);
         (0..2).all(|i| {
             let (fz, fx_max) = (lc.fz[i], lc.fx_max[i]);
@@ -624,9 +633,9 @@ impl VehicleModel {
                 let t = self.tyre(Axle::from_index(i));
                 [0, 1].map(|j| t.ellipse_derate(fx[j], fx_max[j]))
             };
-            let d = self.lateral_peaks(&st, i, fz, k);
+            let d = self.lateral_peaks(st, i, fz, k);
             lateral_ok(d, lc.fy[i], i, hints, || {
-                let pure = self.pure_curves(&st, i, fz);
+                let pure = self.pure_curves(st, i, fz);
                 if k == [1.0; 2] { pure } else { pure.scaled(k) }
             })
         })

@@ -946,13 +946,17 @@ impl VehicleModel {
         cond: &Conditions,
         hints: &mut Hints,
     ) -> PointState {
-        let st = self.stage(v, ay, cond);
-        let axles = self.axles(&st, ax);
+        self.evaluate_staged(&self.stage(v, ay, cond), ax, hints)
+    }
+
+    /// [`VehicleModel::evaluate_hinted`] at a built stage.
+    pub fn evaluate_staged(&self, st: &Stage, ax: f64, hints: &mut Hints) -> PointState {
+        let axles = self.axles(st, ax);
         let pure = [
             hints.capacity(0, &axles.axle[0].pure),
             hints.capacity(1, &axles.axle[1].pure),
         ];
-        self.state_from(&st, &axles, &pure)
+        self.state_from(st, &axles, &pure)
     }
 
     /// The full operating point from the stages and the pure capacities.
