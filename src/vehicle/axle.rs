@@ -201,9 +201,16 @@ impl AxleCurves {
                 (w0 * p0 + w1 * p1) / (w0 + w1)
             }
         };
+        // The sum of the two curves, added as `sum2` adds them (from 0, in
+        // order: the same bits) without going through the options.
+        let sum2 = |a: f64| {
+            let (f0, g0, h0) = c0.eval2(a);
+            let (f1, g1, h1) = c1.eval2(a);
+            (0.0 + f0 + f1, 0.0 + g0 + g1, 0.0 + h0 + h1)
+        };
         let mut best = Capacity::default();
         for _ in 0..60 {
-            let (f, d1, d2) = self.sum2(a);
+            let (f, d1, d2) = sum2(a);
             best = Capacity {
                 force_n: f,
                 alpha_rad: a,
@@ -276,11 +283,17 @@ impl AxleCurves {
         let (mut lo, mut hi) = (0.0, alpha_cap);
         for _ in 0..60 {
             let (mut f, mut d, mut d2) = (-fy, 0.0, 0.0);
-            for c in self.0.iter().flatten() {
-                let (fi, di, d2i) = c.eval2(a);
-                f += fi;
-                d += di;
-                d2 += d2i;
+            if let [Some(c0), Some(c1)] = &self.0 {
+                let (f0, g0, h0) = c0.eval2(a);
+                let (f1, g1, h1) = c1.eval2(a);
+                (f, d, d2) = (f + f0 + f1, d + g0 + g1, d2 + h0 + h1);
+            } else {
+                for c in self.0.iter().flatten() {
+                    let (fi, di, d2i) = c.eval2(a);
+                    f += fi;
+                    d += di;
+                    d2 += d2i;
+                }
             }
             if f > 0.0 {
                 hi = a;

@@ -757,13 +757,14 @@ impl VehicleModel {
     pub fn lateral_peaks(&self, st: &Stage, i: usize, fz: [f64; 2], k: [f64; 2]) -> [f64; 2] {
         let t = self.tyre(Axle::from_index(i));
         let grip = st.grip;
-        [0, 1].map(|j| {
+        let peak = |j: usize| {
             if fz[j] <= 0.0 || grip <= 0.0 || k[j] <= 0.0 {
                 return 0.0;
             }
             let d = t.fy_max_with(fz[j], st.camber_factor[i][j].0).max(1e-9) * grip;
             d * k[j]
-        })
+        };
+        [peak(0), peak(1)]
     }
 
     /// Axle `i`'s pure lateral curves at loads `fz` (as in [`VehicleModel::axles`]).
