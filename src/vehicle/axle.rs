@@ -67,7 +67,9 @@ impl LateralCurve {
     /// `phi = C atan(psi)`, `psi = u - E(u - atan u)`, `u = B alpha`:
     /// `psi' = B(1 - E + E/(1+u^2))`, `psi'' = -2 B^2 E u/(1+u^2)^2`,
     /// `phi' = C psi'/(1+psi^2)`, `phi'' = C (psi''/(1+psi^2) - 2 psi psi'^2/(1+psi^2)^2)`.
-    #[inline]
+    // Always inlined: called out of line, its five results went through
+    // memory at every one of the searches' evaluations.
+    #[inline(always)]
     fn phase(&self, alpha: f64) -> (f64, f64, f64, f64, f64) {
         let u = self.b * alpha;
         let (psi, dpsi, d2psi) = if self.e == 0.0 {
