@@ -1,6 +1,11 @@
-//! Profiling helper: runs laps with the full model and prints the mean
-//! time per lap and the model evaluations per station.
-//! `cargo run --release --example profile_lap -- [N] [TRACK] [CAR] [envelope]`
+//! Profiling helper: runs laps and prints the mean time per lap and the
+//! model evaluations per station.
+//! `cargo run --release --example profile_lap -- [N] [TRACK] [CAR] [MODE]`
+//! with MODE one of `exact` (the default: `Simulator::run` on a built
+//! full-model simulator), `simulate` (`sim::simulate`, what a setup change
+//! costs: the simulator built and the lap driven), `profile`
+//! (`Simulator::run_profile`, the speed profile without the per-station
+//! tyre state) or `envelope` (a lap on a prebuilt envelope).
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(50);
@@ -17,21 +22,29 @@ fn main() {
         None => apex::car::CarSpec::default_car(),
     };
     let car = spec.build().unwrap();
-    let mode = if args.get(4).map(String::as_str) == Some("envelope") {
+    let kind = args.get(4).map(String::as_str).unwrap_or("exact");
+    let mode = if kind == "envelope" {
         apex::sim::SolveMode::Envelope
     } else {
         apex::sim::SolveMode::Exact
     };
     let sim = apex::sim::Simulator::new(&car, mode);
     let (lap, stats) = sim.run_counted(&track, 5.0).unwrap();
+    let opts = apex::sim::SimOptions::default();
     let t0 = std::time::Instant::now();
     let mut t = 0.0;
     for _ in 0..n {
-        t += sim.run(&track, 5.0).unwrap().lap_time_s;
+        t += match kind {
+            "simulate" => apex::sim::simulate(&car, &track, &opts).unwrap(),
+            "profile" => sim.run_profile(&track, 5.0).unwrap(),
+            _ => sim.run(&track, 5.0).unwrap(),
+        }
+        .lap_time_s;
     }
     println!(
-        "{} laps of {:.0} m ({} stations), mean {:.3} ms, lap {:.3} s, {:.1} evaluations/station ({})",
+        "{} {} laps of {:.0} m ({} stations), mean {:.3} ms, lap {:.3} s, {:.1} evaluations/station ({})",
         n,
+        kind,
         track.length_m,
         stats.stations,
         t0.elapsed().as_secs_f64() * 1e3 / n as f64,
