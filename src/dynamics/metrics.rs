@@ -222,7 +222,8 @@ pub fn compute(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
     m
 }
 
-/// Measures every run has.
+/// Measures every run has, in one pass over the samples (each sample is
+/// several cache lines; one pass reads them once instead of once per measure).
 fn common(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
     let Some(last) = samples.last() else {
         return Metrics::default();
@@ -232,78 +233,114 @@ fn common(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
     } else {
         p.options.step_s
     };
-    let ev = index_at(samples, plan.event_s).min(samples.len() - 1);
-    let after = &samples[ev..];
+    let n = samples.len();
+    let ev = index_at(samples, plan.event_s).min(n - 1);
     // sqrt rather than hypot: no overflow is possible here, and it is a
     // fifth of the cost over ten thousand samples.
     let speed = |s: &Sample| (s.vx_mps * s.vx_mps + s.vy_mps * s.vy_mps).sqrt();
-    let err: Vec<f64> = after
-        .iter()
-        .map(|s| (s.yaw_rate_rad_s - s.yaw_rate_ref_rad_s).to_degrees())
-        .collect();
-    let deviation = path_deviations(plan, samples);
-    let dev_after = &deviation[ev..];
     let lag = ((0.01 / h).round() as usize).max(1);
-    let peak_jerk = (ev.max(lag)..samples.len().saturating_sub(lag))
-        .map(|i| {
-            (samples[i + lag].ax_mps2 - samples[i - lag].ax_mps2).abs()
-                / (samples[i + lag].t_s - samples[i - lag].t_s)
-        })
-        .fold(0.0, f64::max);
-    let max_abs =
-        |f: &dyn Fn(&Sample) -> f64| samples.iter().map(f).fold(0.0, |a: f64, b| a.max(b.abs()));
+    let jerk = ev.max(lag)..n.saturating_sub(lag);
+    let mut deviation = Deviations::new(plan, samples);
+    let (mut err2, mut err_max, mut dev_max, mut dev_last) = (0.0, 0.0f64, 0.0f64, 0.0);
+    let (mut min_speed, mut peak_jerk) = (f64::INFINITY, 0.0f64);
+    let (mut ay_max, mut beta_max, mut r_max) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut tyre_power, mut esp) = (0.0, 0usize);
+    for (i, s) in samples.iter().enumerate() {
+        let dev = deviation.at(i);
+        dev_last = dev;
+        if i >= ev {
+            let e = (s.yaw_rate_rad_s - s.yaw_rate_ref_rad_s).to_degrees();
+            err2 += e * e;
+            err_max = err_max.max(e.abs());
+            dev_max = dev_max.max(dev.abs());
+            min_speed = min_speed.min(speed(s));
+        }
+        if jerk.contains(&i) {
+            let (a, b) = (&samples[i - lag], &samples[i + lag]);
+            peak_jerk = peak_jerk.max((b.ax_mps2 - a.ax_mps2).abs() / (b.t_s - a.t_s));
+        }
+        ay_max = ay_max.max(s.ay_mps2.abs());
+        // In radians, converted once: the conversion is a multiplication
+        // by a positive constant, whose rounding keeps the order, so the
+        // largest converted value is the converted largest one.
+        beta_max = beta_max.max(s.beta_rad.abs());
+        r_max = r_max.max(s.yaw_rate_rad_s.abs());
+        tyre_power += s.tyre_power_w;
+        esp += usize::from(s.esp_active);
+    }
     Metrics {
         entry_speed_kph: speed(&samples[ev]) * KPH,
         final_speed_kph: speed(last) * KPH,
-        speed_lost_kph: (speed(&samples[ev])
-            - after.iter().map(speed).fold(f64::INFINITY, f64::min))
-            * KPH,
-        max_lateral_accel_mps2: max_abs(&|s| s.ay_mps2),
-        max_beta_deg: max_abs(&|s| s.beta_rad.to_degrees()),
-        max_yaw_rate_deg_s: max_abs(&|s| s.yaw_rate_rad_s.to_degrees()),
-        yaw_error_rms_deg_s: (err.iter().map(|e| e * e).sum::<f64>() / err.len().max(1) as f64)
-            .sqrt(),
-        yaw_error_max_deg_s: err.iter().fold(0.0, |a: f64, e| a.max(e.abs())),
-        path_deviation_max_m: dev_after.iter().fold(0.0, |a: f64, d| a.max(d.abs())),
-        path_deviation_final_m: deviation.last().copied().unwrap_or(0.0),
+        speed_lost_kph: (speed(&samples[ev]) - min_speed) * KPH,
+        max_lateral_accel_mps2: ay_max,
+        max_beta_deg: beta_max.to_degrees(),
+        max_yaw_rate_deg_s: r_max.to_degrees(),
+        yaw_error_rms_deg_s: (err2 / (n - ev) as f64).sqrt(),
+        yaw_error_max_deg_s: err_max,
+        path_deviation_max_m: dev_max,
+        path_deviation_final_m: dev_last,
         final_path_radius_m: (last.yaw_rate_rad_s.abs() > 1e-3)
             .then(|| speed(last) / last.yaw_rate_rad_s.abs()),
         peak_jerk_mps3: peak_jerk,
-        tyre_energy_kj: -samples.iter().map(|s| s.tyre_power_w).sum::<f64>() * h / 1000.0,
-        esp_active_s: samples.iter().filter(|s| s.esp_active).count() as f64 * h,
+        tyre_energy_kj: -tyre_power * h / 1000.0,
+        esp_active_s: esp as f64 * h,
         ..Default::default()
     }
 }
 
 /// Per-sample deviation: from the plan's path when the driver follows
-/// one, otherwise from the reference car's trajectory: the distance to the
-/// nearest of its recorded positions, found by walking from the previous
-/// nearest one downhill in distance (both trajectories are smooth and
-/// advance together, so the nearest point moves with the run).
+/// one, otherwise from the reference car's trajectory (see [`Deviations`]).
 pub fn path_deviations(plan: &Plan, samples: &[Sample]) -> Vec<f64> {
-    if matches!(plan.steer, SteerSource::Driver { .. }) || plan.path != Path::Straight {
-        return samples.iter().map(|s| s.path_deviation_m).collect();
+    let mut d = Deviations::new(plan, samples);
+    (0..samples.len()).map(|i| d.at(i)).collect()
+}
+
+/// The deviation of each sample in turn: from the plan's path when the
+/// driver follows one, otherwise from the reference car's trajectory: the
+/// distance to the nearest of its recorded positions, found by walking
+/// from the previous nearest one downhill in distance (both trajectories
+/// are smooth and advance together, so the nearest point moves with the
+/// run). Samples are visited in order.
+struct Deviations<'a> {
+    samples: &'a [Sample],
+    /// Nearest reference point so far; `None` = the recorded path deviation.
+    near: Option<usize>,
+}
+
+impl<'a> Deviations<'a> {
+    fn new(plan: &Plan, samples: &'a [Sample]) -> Deviations<'a> {
+        let recorded =
+            matches!(plan.steer, SteerSource::Driver { .. }) || plan.path != Path::Straight;
+        Deviations {
+            samples,
+            near: (!recorded).then_some(0),
+        }
     }
-    let mut near = 0usize;
-    samples
-        .iter()
-        .map(|s| {
-            let d2 = |k: usize| {
-                let q = &samples[k];
-                (q.ref_x_m - s.x_m).powi(2) + (q.ref_y_m - s.y_m).powi(2)
-            };
-            let mut best = d2(near);
-            while near + 1 < samples.len() && d2(near + 1) <= best {
-                near += 1;
-                best = d2(near);
-            }
-            while near > 0 && d2(near - 1) < best {
-                near -= 1;
-                best = d2(near);
-            }
-            best.sqrt()
-        })
-        .collect()
+
+    /// The deviation of sample `i` (called for `i = 0, 1, ...`).
+    #[inline]
+    fn at(&mut self, i: usize) -> f64 {
+        let samples = self.samples;
+        let s = &samples[i];
+        let Some(mut near) = self.near else {
+            return s.path_deviation_m;
+        };
+        let d2 = |k: usize| {
+            let q = &samples[k];
+            (q.ref_x_m - s.x_m).powi(2) + (q.ref_y_m - s.y_m).powi(2)
+        };
+        let mut best = d2(near);
+        while near + 1 < samples.len() && d2(near + 1) <= best {
+            near += 1;
+            best = d2(near);
+        }
+        while near > 0 && d2(near - 1) < best {
+            near -= 1;
+            best = d2(near);
+        }
+        self.near = Some(near);
+        best.sqrt()
+    }
 }
 
 /// Step-steer measures (see the module doc).
@@ -431,7 +468,13 @@ pub fn identify_mode(samples: &[Sample], from: usize, vy_ss: f64, r_ss: f64) -> 
 }
 
 /// Complex Fourier coefficients of the `N` signals of `f` at frequency
-/// `freq` over `[t0, t1)`, in one pass (one sine per sample).
+/// `freq` over `[t0, t1)`, in one pass. The basis `(sin w t, cos w t)`
+/// advances by the rotation through `w h` from sample to sample of the
+/// (uniform) grid, anchored afresh with a full sine every
+/// [`FOURIER_ANCHOR`] samples and wherever the spacing is not `h`: each
+/// rotation adds a few ulps of rounding, so the basis stays within about
+/// 1e-13 of the exact one (tested), six orders below the metrics' digits,
+/// for one sine per 64 samples instead of one per sample.
 fn fourier<const N: usize>(
     samples: &[Sample],
     t0: f64,
@@ -441,9 +484,22 @@ fn fourier<const N: usize>(
 ) -> [(f64, f64); N] {
     let w = 2.0 * std::f64::consts::PI * freq;
     let mut c = [(0.0, 0.0); N];
+    let h = match samples {
+        [a, b, ..] => b.t_s - a.t_s,
+        _ => 0.0,
+    };
+    // The Cephes sine (a few ulps from the library's, a third of its cost).
+    let (sin_h, cos_h) = crate::vehicle::fastmath::sin_cos(w * h);
+    let (mut sin, mut cos, mut t_prev, mut since) = (0.0, 1.0, f64::NAN, FOURIER_ANCHOR);
     for s in samples.iter().filter(|s| s.t_s >= t0 && s.t_s < t1) {
-        // The Cephes sine (a few ulps from the library's, a third of its cost).
-        let (sin, cos) = crate::vehicle::fastmath::sin_cos(w * s.t_s);
+        if since >= FOURIER_ANCHOR || (s.t_s - t_prev - h).abs() > 1e-9 * h {
+            (sin, cos) = crate::vehicle::fastmath::sin_cos(w * s.t_s);
+            since = 0;
+        } else {
+            (sin, cos) = (sin * cos_h + cos * sin_h, cos * cos_h - sin * sin_h);
+        }
+        since += 1;
+        t_prev = s.t_s;
         for (ci, v) in c.iter_mut().zip(f(s)) {
             ci.0 += v * cos;
             ci.1 -= v * sin;
@@ -451,6 +507,9 @@ fn fourier<const N: usize>(
     }
     c
 }
+
+/// Samples between fresh sines of the Fourier basis (see [`fourier`]).
+const FOURIER_ANCHOR: usize = 64;
 
 /// Gain and phase lag of `y` against the steer `x` (Fourier coefficients
 /// at the input frequency) [deg, positive = lagging].
@@ -720,6 +779,37 @@ fn growth_rate(samples: &[Sample], from: usize) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_rotated_fourier_basis_agrees_with_direct_sines() {
+        // 10 s at 1 kHz of a 1 Hz signal (the benchmark's grid) and an
+        // irregular frequency: the coefficients against those from a
+        // library sine at every sample.
+        for freq in [1.0, 0.7, 3.3] {
+            let w = 2.0 * std::f64::consts::PI * freq;
+            let samples: Vec<Sample> = (0..=10_000)
+                .map(|k| {
+                    let t = k as f64 * 1e-3;
+                    Sample {
+                        t_s: t,
+                        yaw_rate_rad_s: 0.3 * (w * t - 0.4).sin() + 0.01,
+                        ..Default::default()
+                    }
+                })
+                .collect();
+            let [got] = fourier(&samples, 1.0, 9.0, freq, |s| [s.yaw_rate_rad_s]);
+            let (mut re, mut im) = (0.0, 0.0);
+            for s in samples.iter().filter(|s| s.t_s >= 1.0 && s.t_s < 9.0) {
+                re += s.yaw_rate_rad_s * (w * s.t_s).cos();
+                im -= s.yaw_rate_rad_s * (w * s.t_s).sin();
+            }
+            let scale = re.hypot(im);
+            assert!(
+                (got.0 - re).abs() < 1e-12 * scale && (got.1 - im).abs() < 1e-12 * scale,
+                "{freq} Hz: {got:?} vs ({re}, {im})"
+            );
+        }
+    }
 
     /// Samples of a known linear system `e_{k+1} = A e_k` around a steady state.
     fn decay(a: [[f64; 2]; 2], h: f64, n: usize) -> Vec<Sample> {
