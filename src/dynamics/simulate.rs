@@ -127,7 +127,7 @@ impl Default for SinCosCache {
 
 impl SinCosCache {
     /// `(sin a, cos a)`.
-    #[inline]
+    #[inline(always)]
     pub fn sin_cos(&self, a: f64) -> (f64, f64) {
         let (a0, s0, c0) = self.0.get();
         let d = a - a0;
@@ -238,15 +238,7 @@ impl Evaluator<'_> {
         let mut unused = Eval::default();
         self.eval::<false>(t, s, held, &mut unused).0
     }
-
-    /// The derivative with the outputs and inputs (a step's first stage, the sample).
-    fn full(&self, t: f64, s: &State, held: &Held) -> (State, Eval, Inputs) {
-        let mut e = Eval::default();
-        let (ds, u) = self.eval::<true>(t, s, held, &mut e);
-        (ds, e, u)
-    }
 }
-
 /// The initial state of `plan`: straight ahead or in the linear steady
 /// state on its circle, wheels rolling freely, the reference car alongside.
 pub fn initial_state(p: &Params, plan: &Plan) -> State {
@@ -336,15 +328,17 @@ pub fn run_plan(p: &Params, plan: &Plan) -> Run {
     // The previous step's derivative and wheel spins (CNAB2's history).
     let mut history: Option<(State, [f64; 4])> = None;
     let mut regime = input_regime(plan, 0.0);
+    // The step's evaluation, written in place (no copies of the outputs).
+    let mut e = Eval::default();
     for k in 0..=n {
         let t = k as f64 * h;
-        let (mut k1, mut e, mut u) = ev.full(t, &s, &ctrl.held);
+        let (mut k1, mut u) = ev.eval::<true>(t, &s, &ctrl.held, &mut e);
         if plan.control != super::Control::None && t >= next_ctrl - 1e-9 {
             let before = ctrl.held;
             ctrl.update(p, &s, &e);
             next_ctrl += CONTROL_PERIOD_S;
             if ctrl.held != before {
-                (k1, e, u) = ev.full(t, &s, &ctrl.held);
+                (k1, u) = ev.eval::<true>(t, &s, &ctrl.held, &mut e);
                 history = None;
             }
         }
@@ -364,10 +358,10 @@ pub fn run_plan(p: &Params, plan: &Plan) -> Run {
         let held = ctrl.held;
         let (rates, lsd) = two_track::wheel_rates(p, &s, &u, &e);
         let fast = h * lsd > CNAB2_MAX_H_LSD || rates.iter().any(|&l| h * l > CNAB2_MAX_H_TYRE);
-        let previous = (k1, s.omega);
-        match history {
+        let omega = s.omega;
+        match &history {
             Some((f_prev, omega_prev)) if multistep && !fast => {
-                s = cnab2_step(&s, &k1, &f_prev, &omega_prev, &rates, h);
+                s = cnab2_step(&s, &k1, f_prev, omega_prev, &rates, h);
             }
             _ => {
                 let lambda = two_track::wheel_mode_rate(p, &s, &u, &e);
@@ -386,7 +380,11 @@ pub fn run_plan(p: &Params, plan: &Plan) -> Run {
                 }
             }
         }
-        history = multistep.then_some(previous);
+        if multistep {
+            let prev = history.get_or_insert_with(|| (k1, omega));
+            prev.0 = k1;
+            prev.1 = omega;
+        }
         clamp_wheels(&mut s);
     }
     let metrics = compute(p, plan, &samples);
