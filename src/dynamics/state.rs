@@ -87,12 +87,12 @@ impl State {
 
     /// Sideslip angle of the CG [rad]: `beta = atan(v_y / v_x)`.
     ///
-    /// With the denominator positive, `atan2(y, x) = atan(y/x)`; the Cephes
-    /// arctangent ([`crate::vehicle::fastmath::atan`]) agrees with the
-    /// library's to a few ulps at a fraction of its cost.
+    /// With the denominator positive, `atan2(y, x) = atan(y/x)`; below
+    /// 7 deg by the series of [`super::two_track::atan`] (within a few ulps
+    /// of the library's, tested there), a dozen operations.
     #[inline]
     pub fn beta(&self) -> f64 {
-        crate::vehicle::fastmath::atan(self.vy / self.vx.abs().max(1e-6))
+        super::two_track::atan(self.vy / self.vx.abs().max(1e-6))
     }
 
     pub fn speed(&self) -> f64 {
