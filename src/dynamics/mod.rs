@@ -186,6 +186,10 @@ pub struct Eval {
     pub fy_n: [f64; 4],
     /// Peak longitudinal force each tyre can give at its load [N].
     pub fx_max_n: [f64; 4],
+    /// Slip stiffness of each tyre at its load (floored at 1 N) [N per
+    /// unit slip]: the linear law's constant, the Magic Formula's `C_x(F_z)`
+    /// (zero in the single-track model, which has no wheel spins).
+    pub slip_stiffness_n: [f64; 4],
     /// Power of the tyre forces on the slip velocities [W] (<= 0: the
     /// tyres dissipate), and the power of the drag and rolling resistance.
     pub tyre_power_w: f64,

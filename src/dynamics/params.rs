@@ -39,7 +39,11 @@ pub struct Params {
     pub understeer_gradient: f64,
     /// Tyre radius and wheel spin inertia, front and rear.
     pub radius_m: [f64; 2],
+    /// The radius per wheel, FL FR RL RR [m].
+    pub wheel_radius_m: [f64; 4],
     pub wheel_inertia_kg_m2: [f64; 2],
+    /// `R^2 / I_w` front and rear [1/kg] (the wheel-spin rates' factor).
+    pub r2_per_inertia: [f64; 2],
     /// Time constants with which the loads follow the accelerations [s],
     /// and their inverses (the model multiplies, once per evaluation).
     pub tau_roll_s: f64,
@@ -127,7 +131,9 @@ impl Params {
             ],
             understeer_gradient: k,
             radius_m: radius,
+            wheel_radius_m: [radius[0], radius[0], radius[1], radius[1]],
             wheel_inertia_kg_m2: inertia,
+            r2_per_inertia: [0, 1].map(|a| radius[a] * radius[a] / inertia[a]),
             tau_roll_s: tau_roll,
             tau_pitch_s: tau_pitch,
             inv_tau_roll_per_s: 1.0 / tau_roll,

@@ -103,6 +103,7 @@ pub fn derivative_with(p: &Params, s: &State, u: &Inputs, trig: &Trig) -> (State
         fx_n: per.map(|f| f.fx),
         fy_n: per.map(|f| f.fy),
         fx_max_n: per.map(|f| f.fx_max),
+        slip_stiffness_n: [0.0; 4],
         tyre_power_w: fyf * w_f + fyr * w_r,
         resistance_power_w: -(drag + roll_res) * s.vx,
         brake_nm: [

@@ -39,22 +39,11 @@ const SLIP_SPEED_FLOOR_MPS: f64 = 1.0;
 /// its full locking torque [rad/s].
 const LSD_SLIP_SCALE_RAD_S: f64 = 1.0;
 
-/// Kinematics of one wheel.
-#[derive(Debug, Clone, Copy, Default)]
-struct WheelKin {
-    /// Wheel-axis velocities of the wheel centre [m/s].
-    u: f64,
-    w: f64,
-    alpha: f64,
-    kappa: f64,
-    sin_d: f64,
-    cos_d: f64,
-}
-
 /// `atan x`: by its Taylor series `x - x^3/3 + x^5/5 - ...` to the
-/// `x^21` term for `|x| <= 1/8`, where the first term left out is below
-/// `x^23/23 < 3e-23` (under a hundredth of an ulp of the result), else
-/// [`f64::atan`]. Slip angles below 7 deg take the series: a dozen
+/// `x^17` term for `|x| <= 1/8`; the series alternates with falling
+/// terms, so the error is below the first term left out, `|x|^19/19`, a
+/// relative `x^18/19 < 3e-18` (under a fortieth of an ulp of the result),
+/// else [`f64::atan`]. Slip angles below 7 deg take the series: nine
 /// multiply-adds instead of the library's general routine, which cost a
 /// tenth of the two-track model's time.
 #[inline]
@@ -62,8 +51,15 @@ pub fn atan(x: f64) -> f64 {
     if x.abs() > 0.125 {
         return x.atan();
     }
-    // (-1)^n/(2n + 1), n = 0..=10.
-    const C: [f64; 11] = [
+    atan_series(x)
+}
+
+/// The series of [`atan`] alone (exact to rounding for `|x| <= 1/8`): no
+/// branch, so a loop over the four wheels runs it in vector lanes.
+#[inline(always)]
+fn atan_series(x: f64) -> f64 {
+    // (-1)^n/(2n + 1), n = 0..=8.
+    const C: [f64; 9] = [
         1.0,
         -1.0 / 3.0,
         1.0 / 5.0,
@@ -73,12 +69,10 @@ pub fn atan(x: f64) -> f64 {
         1.0 / 13.0,
         -1.0 / 15.0,
         1.0 / 17.0,
-        -1.0 / 19.0,
-        1.0 / 21.0,
     ];
     let x2 = x * x;
-    let mut acc = C[10];
-    for c in C[..10].iter().rev() {
+    let mut acc = C[8];
+    for c in C[..8].iter().rev() {
         acc = c + x2 * acc;
     }
     x * acc
@@ -129,65 +123,75 @@ pub fn derivative_with<const OUTPUTS: bool>(
     let vm = &p.vm;
     let loads = p.tyre_loads(s);
     let steer = wheel_steer_sin_cos(p, trig.steer);
-    let mut kin = [WheelKin::default(); 4];
-    for (i, k) in kin.iter_mut().enumerate() {
+    // Lane by lane over the four wheels (straight-line loops the compiler
+    // runs in vector registers), the rare large slip angle fixed after.
+    let sin_d = steer.map(|x| x.0);
+    let cos_d = steer.map(|x| x.1);
+    let (mut uw, mut ww, mut inv) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+    let (mut alpha, mut kappa) = ([0.0; 4], [0.0; 4]);
+    for i in 0..4 {
         let vxi = s.vx - s.r * p.wheel_y_m[i];
         let vyi = s.vy + s.r * p.wheel_x_m[i];
-        let (sin_d, cos_d) = steer[i];
-        let uw = vxi * cos_d + vyi * sin_d;
-        let ww = -vxi * sin_d + vyi * cos_d;
+        uw[i] = vxi * cos_d[i] + vyi * sin_d[i];
+        ww[i] = -vxi * sin_d[i] + vyi * cos_d[i];
         // One division for both slips: the slip angle's denominator is
         // the slip ratio's above its 1 m/s floor, where the run stops anyway.
-        let inv = 1.0 / uw.abs().max(SLIP_SPEED_FLOOR_MPS);
-        *k = WheelKin {
-            u: uw,
-            w: ww,
-            alpha: -atan(ww * inv),
-            kappa: (s.omega[i] * p.radius_m[i / 2] - uw) * inv,
-            sin_d,
-            cos_d,
-        };
+        let den = uw[i].abs();
+        inv[i] = 1.0
+            / if den > SLIP_SPEED_FLOOR_MPS {
+                den
+            } else {
+                SLIP_SPEED_FLOOR_MPS
+            };
+        alpha[i] = -atan_series(ww[i] * inv[i]);
+        kappa[i] = (s.omega[i] * p.wheel_radius_m[i] - uw[i]) * inv[i];
     }
-    let force = match p.options.tyres {
-        TyreModel::MagicFormula => p.tyres.forces(
-            [kin[0].kappa, kin[1].kappa, kin[2].kappa, kin[3].kappa],
-            [kin[0].alpha, kin[1].alpha, kin[2].alpha, kin[3].alpha],
-            loads.fz_n,
-            loads.camber_deg,
-        ),
+    for i in 0..4 {
+        let x = ww[i] * inv[i];
+        if x.abs() > 0.125 {
+            alpha[i] = -x.atan();
+        }
+    }
+    let (force, slip_stiffness) = match p.options.tyres {
+        TyreModel::MagicFormula => p.tyres.forces(kappa, alpha, loads.fz_n, loads.camber_deg),
         TyreModel::Linear => {
             let mut f = [TyreForce::default(); 4];
             for (i, f) in f.iter_mut().enumerate() {
                 *f = TyreForce {
-                    fx: p.c_kappa_tyre[i] * kin[i].kappa,
-                    fy: p.c_alpha_tyre[i] * kin[i].alpha,
+                    fx: p.c_kappa_tyre[i] * kappa[i],
+                    fy: p.c_alpha_tyre[i] * alpha[i],
                     fx_max: f64::INFINITY,
                 };
             }
-            f
+            (f, p.c_kappa_tyre)
         }
     };
     let drive = drive_torques(p, s, u);
     let brake = brake_torques(p, u);
     let mut ds = State::default();
-    let (mut fx_sum, mut fy_sum, mut mz) = (0.0, 0.0, 0.0);
-    let (mut tyre_power, mut roll_power) = (0.0, 0.0);
+    let fx = force.map(|f| f.fx);
+    let fy = force.map(|f| f.fy);
+    let (mut fxb, mut fyb, mut mzi, mut power) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
     let mut roll_torque = [0.0; 4];
     for i in 0..4 {
-        let (k, f) = (&kin[i], &force[i]);
-        let fxb = f.fx * k.cos_d - f.fy * k.sin_d;
-        let fyb = f.fx * k.sin_d + f.fy * k.cos_d;
-        fx_sum += fxb;
-        fy_sum += fyb;
-        mz += p.wheel_x_m[i] * fyb - p.wheel_y_m[i] * fxb;
-        let rad = p.radius_m[i / 2];
-        tyre_power += f.fx * (k.u - s.omega[i] * rad) + f.fy * k.w;
+        fxb[i] = fx[i] * cos_d[i] - fy[i] * sin_d[i];
+        fyb[i] = fx[i] * sin_d[i] + fy[i] * cos_d[i];
+        mzi[i] = p.wheel_x_m[i] * fyb[i] - p.wheel_y_m[i] * fxb[i];
+        let rad = p.wheel_radius_m[i];
+        power[i] = fx[i] * (uw[i] - s.omega[i] * rad) + fy[i] * ww[i];
         // Rolling resistance as a torque on the wheel, faded in over the
         // first 1 m/s of wheel speed so a stopped wheel has none.
-        roll_torque[i] = vm.rolling_resistance
-            * loads.fz_n[i]
-            * rad
-            * (s.omega[i] * rad / SLIP_SPEED_FLOOR_MPS).clamp(0.0, 1.0);
+        let fade = (s.omega[i] * rad / SLIP_SPEED_FLOOR_MPS).clamp(0.0, 1.0);
+        roll_torque[i] = vm.rolling_resistance * loads.fz_n[i] * rad * fade;
+    }
+    // The sums in wheel order (as a scalar loop would add them).
+    let (mut fx_sum, mut fy_sum, mut mz) = (0.0, 0.0, 0.0);
+    let (mut tyre_power, mut roll_power) = (0.0, 0.0);
+    for i in 0..4 {
+        fx_sum += fxb[i];
+        fy_sum += fyb[i];
+        mz += mzi[i];
+        tyre_power += power[i];
         roll_power -= roll_torque[i] * s.omega[i];
     }
     wheel_accelerations(p, s, &force, &drive, &brake, &roll_torque, &mut ds);
@@ -202,25 +206,22 @@ pub fn derivative_with<const OUTPUTS: bool>(
     if !OUTPUTS {
         return ds;
     }
-    *out = Eval {
-        ax_mps2: ax,
-        ay_mps2: ay,
-        alpha_axle_rad: [
-            0.5 * (kin[0].alpha + kin[1].alpha),
-            0.5 * (kin[2].alpha + kin[3].alpha),
-        ],
-        alpha_rad: kin.map(|k| k.alpha),
-        kappa: kin.map(|k| k.kappa),
-        fz_n: loads.fz_n,
-        fx_n: force.map(|f| f.fx),
-        fy_n: force.map(|f| f.fy),
-        fx_max_n: force.map(|f| f.fx_max),
-        tyre_power_w: tyre_power,
-        resistance_power_w: roll_power - drag * s.vx,
-        brake_nm: brake,
-        drive_nm: drive,
-        roll_deg: loads.roll_deg,
-    };
+    // Field by field: a struct literal would be built aside and copied.
+    out.ax_mps2 = ax;
+    out.ay_mps2 = ay;
+    out.alpha_axle_rad = [0.5 * (alpha[0] + alpha[1]), 0.5 * (alpha[2] + alpha[3])];
+    out.alpha_rad = alpha;
+    out.kappa = kappa;
+    out.fz_n = loads.fz_n;
+    out.fx_n = fx;
+    out.fy_n = fy;
+    out.fx_max_n = force.map(|f| f.fx_max);
+    out.slip_stiffness_n = slip_stiffness;
+    out.tyre_power_w = tyre_power;
+    out.resistance_power_w = roll_power - drag * s.vx;
+    out.brake_nm = brake;
+    out.drive_nm = drive;
+    out.roll_deg = loads.roll_deg;
     ds
 }
 
@@ -355,21 +356,16 @@ pub fn wheel_rates(p: &Params, s: &State, u: &Inputs, eval: &Eval) -> ([f64; 4],
     (rate, lsd_rate(p, u))
 }
 
-/// `C_x(F_z) R^2/(I_w |u|)` per wheel [1/s].
+/// `C_x(F_z) R^2/(I_w |u|)` per wheel [1/s], with the slip stiffnesses
+/// the evaluation `eval` computed.
+#[inline]
 fn tyre_rates(p: &Params, s: &State, eval: &Eval) -> [f64; 4] {
-    let vm = &p.vm;
     let mut rate = [0.0; 4];
     for (i, l) in rate.iter_mut().enumerate() {
-        let t = if i < 2 { &vm.tyre_front } else { &vm.tyre_rear };
-        let rad = p.radius_m[i / 2];
         let speed = (s.vx - s.r * p.wheel_y_m[i])
             .abs()
             .max(SLIP_SPEED_FLOOR_MPS);
-        let ck = match p.options.tyres {
-            TyreModel::MagicFormula => t.slip_stiffness(eval.fz_n[i].max(1.0)),
-            TyreModel::Linear => p.c_kappa_tyre[i],
-        };
-        *l = ck * rad * rad / (p.wheel_inertia_kg_m2[i / 2] * speed);
+        *l = eval.slip_stiffness_n[i] * p.r2_per_inertia[i / 2] / speed;
     }
     rate
 }
@@ -407,6 +403,14 @@ mod tests {
         }
         // Within a few ulps (2.2e-16 each): the rounding of a dozen
         // multiply-adds and the library's own (under one ulp).
+        assert!(worst < 1e-15, "{worst:e}");
+        // And over the whole range (the library's own beyond 1/8), both signs.
+        let mut worst: f64 = 0.0;
+        for i in -3000..=3000 {
+            let x = 10f64.powf(i as f64 * 0.1) * if i % 2 == 0 { 1.0 } else { -1.0 };
+            let (a, b) = (super::atan(x), x.atan());
+            worst = worst.max((a - b).abs() / b.abs());
+        }
         assert!(worst < 1e-15, "{worst:e}");
         assert_eq!(super::atan(0.0), 0.0);
         assert_eq!(super::atan(-1e-300), -1e-300);

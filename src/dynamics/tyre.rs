@@ -19,15 +19,20 @@ pub struct TyreForce {
 /// (the load, camber and pressure move `D` and `x_pk`), so it is
 /// tabulated once per axle from [`magic_formula`] and read by cubic
 /// (Catmull-Rom) interpolation on `z = s/(1+s)`, which maps all slips
-/// `s >= 0` into `[0, 1)`. With 1024 intervals (8 kB, in the first-level
-/// cache with its three siblings) the table agrees with the formula to
-/// better than 1e-7 of `D` (tested), and saves the two
+/// `s >= 0` into `[0, 1)`. With 1024 intervals the table agrees with the
+/// formula to better than 1e-7 of `D` (tested), and saves the two
 /// transcendental functions per curve and tyre that would otherwise
-/// dominate the model's cost.
+/// dominate the model's cost. Each interval keeps its cubic's four
+/// coefficients (32 kB a curve; a run reads a few neighbouring
+/// intervals, so the lines it touches stay in the first-level cache),
+/// computed once from the four neighbouring values as the interpolation
+/// would: the same numbers, three loads and a Horner step instead of
+/// a dozen operations per read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnitCurve {
-    /// `g` at `z = (i - 1)/N`, `i = 0..=N+2` (one point of padding each side).
-    values: Vec<f64>,
+    /// Interval `i` (from `z = i/N` to `(i + 1)/N`): `[a, b, c, d]` of
+    /// `((a t + b) t + c) t + d`, `t` in `[0, 1]`.
+    coef: Box<[[f64; 4]; UNIT_CURVE_N]>,
 }
 
 /// Intervals of a [`UnitCurve`] table.
@@ -40,6 +45,7 @@ impl UnitCurve {
             let s = if z >= 1.0 { 1e15 } else { z / (1.0 - z) };
             magic_formula(s * peak_bx, 1.0, shape, 1.0, curvature)
         };
+        // `g` at `z = (i - 1)/N`, `i = 0..=N+2` (one point of padding each side).
         let mut values: Vec<f64> = (0..=UNIT_CURVE_N + 1)
             .map(|i| g((i as f64 - 1.0) / n))
             .collect();
@@ -47,7 +53,18 @@ impl UnitCurve {
         let last = values[UNIT_CURVE_N + 1];
         let prev = values[UNIT_CURVE_N];
         values.push(2.0 * last - prev);
-        UnitCurve { values }
+        let mut coef = Box::new([[0.0; 4]; UNIT_CURVE_N]);
+        for (i, c) in coef.iter_mut().enumerate() {
+            let v = &values[i..i + 4];
+            // Catmull-Rom through v[1] (at i) and v[2] (at i + 1).
+            *c = [
+                -0.5 * v[0] + 1.5 * v[1] - 1.5 * v[2] + 0.5 * v[3],
+                v[0] - 2.5 * v[1] + 2.0 * v[2] - 0.5 * v[3],
+                0.5 * (v[2] - v[0]),
+                v[1],
+            ];
+        }
+        UnitCurve { coef }
     }
 
     /// `g(s)` for `s >= 0`.
@@ -61,14 +78,13 @@ impl UnitCurve {
     #[inline]
     pub fn at_z(&self, z: f64) -> f64 {
         let x = z * UNIT_CURVE_N as f64;
-        let i = (x as usize).min(UNIT_CURVE_N - 1);
-        let t = x - i as f64;
-        let v = &self.values[i..i + 4];
-        // Catmull-Rom through v[1] (at i) and v[2] (at i + 1).
-        let a = -0.5 * v[0] + 1.5 * v[1] - 1.5 * v[2] + 0.5 * v[3];
-        let b = v[0] - 2.5 * v[1] + 2.0 * v[2] - 0.5 * v[3];
-        let c = 0.5 * (v[2] - v[0]);
-        ((a * t + b) * t + c) * t + v[1]
+        // Through u32: one conversion instruction each way (usize's take
+        // several on x86-64 without AVX-512); `z` is in [0, 1].
+        let i = (x as u32).min(UNIT_CURVE_N as u32 - 1);
+        let t = x - f64::from(i);
+        let i = i as usize;
+        let [a, b, c, d] = self.coef[i];
+        ((a * t + b) * t + c) * t + d
     }
 }
 
@@ -217,7 +233,9 @@ impl FourTyres {
         &self.axles[i]
     }
 
-    /// [`combined_mf`] for the four tyres.
+    /// [`combined_mf`] for the four tyres, and their slip stiffnesses
+    /// `C_x(max(F_z, 1 N))` (the wheel-spin rates need them; the forces
+    /// compute them anyway).
     #[inline]
     pub fn forces(
         &self,
@@ -225,13 +243,16 @@ impl FourTyres {
         alpha: [f64; 4],
         fz: [f64; 4],
         camber_deg: [f64; 4],
-    ) -> [TyreForce; 4] {
+    ) -> ([TyreForce; 4], [f64; 4]) {
         if !self.circle {
             let mut out = [TyreForce::default(); 4];
+            let mut stiffness = [0.0; 4];
             for (i, o) in out.iter_mut().enumerate() {
-                *o = combined_mf(&self.axles[i / 2], kappa[i], alpha[i], fz[i], camber_deg[i]);
+                let c = &self.axles[i / 2];
+                *o = combined_mf(c, kappa[i], alpha[i], fz[i], camber_deg[i]);
+                stiffness[i] = c.tyre.slip_stiffness(fz[i].max(1.0));
             }
-            return out;
+            return (out, stiffness);
         }
         let (mut dx, mut dy, mut sx, mut sy) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
         let (mut cx, mut cy, mut s, mut fx_max) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
@@ -295,7 +316,7 @@ impl FourTyres {
                 }
             };
         }
-        out
+        (out, cx)
     }
 }
 
@@ -413,7 +434,7 @@ mod tests {
                 [5.0, -5.0, 1.0, 0.0],
             ),
         ] {
-            let got = four.forces(k, a, z, c);
+            let (got, stiffness) = four.forces(k, a, z, c);
             for i in 0..4 {
                 let want = combined_mf(if i < 2 { &cf } else { &cr }, k[i], a[i], z[i], c[i]);
                 let tol = 1e-9 * (want.fx_max.abs() + 1.0);
@@ -425,6 +446,7 @@ mod tests {
                 assert!((got[i].fx_max - want.fx_max).abs() < tol);
                 let t = if i < 2 { &f } else { &r };
                 assert!((got[i].fx_max - t.fx_max(z[i], c[i])).abs() < tol);
+                assert_eq!(stiffness[i], t.slip_stiffness(z[i].max(1.0)));
             }
         }
     }
