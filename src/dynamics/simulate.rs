@@ -111,12 +111,10 @@ pub fn simulate(p: &Params, m: &Manoeuvre) -> Result<Run, InputError> {
 }
 
 /// Sine and cosine of an angle from those of a nearby angle: within
-/// 0.02 rad the rotation by the difference `d` uses its Taylor series (the
-/// sine's to `d^7`, the cosine's to `d^6`; the first terms left out,
-/// `d^9/9!` and `d^8/8!`, are below 1.5e-21 and 6.4e-19), otherwise both
-/// are computed and remembered. The steer and heading move little within
-/// a step, so the four RK4 stages need one `sin_cos` each instead of four,
-/// and a 1 Hz sine's phase (6.3 mrad a 1 ms step) one every third step.
+/// 0.01 rad the rotation by the difference `d` uses its Taylor series to
+/// `d^6` (the next term is below 2e-18), otherwise both are computed and
+/// remembered. The steer and heading move little within a step, so the
+/// four RK4 stages need one `sin_cos` each instead of four.
 #[derive(Debug)]
 pub struct SinCosCache(std::cell::Cell<(f64, f64, f64)>);
 
@@ -133,7 +131,7 @@ impl SinCosCache {
     pub fn sin_cos(&self, a: f64) -> (f64, f64) {
         let (a0, s0, c0) = self.0.get();
         let d = a - a0;
-        if d.abs() < 0.02 {
+        if d.abs() < 0.01 {
             // Multiplications by the reciprocals (a division each would
             // cost more than the rest of the rotation).
             let d2 = d * d;
@@ -504,7 +502,7 @@ mod tests {
             a += 0.0037;
         }
         // Steps that use the whole radius, both directions.
-        for step in [0.0151, 0.0199, -0.0173] {
+        for step in [0.0071, 0.0099, -0.0093] {
             let mut a: f64 = 1.3;
             for _ in 0..2000 {
                 let (s, k) = c.sin_cos(a);
