@@ -198,7 +198,7 @@ impl Table<'_> {
     #[inline]
     fn tyre_accel(&self, v: f64, cond: &Conditions, a_table: f64, scale: f64) -> (f64, f64, f64) {
         let d = self.model.drive(v);
-        let meff = self.model.mass_kg * (1.0 + d.mass_factor);
+        let meff = self.model.effective_mass_in(&d);
         let coast = -self.model.resistance_n(v, &Conditions::flat(0.0)) / meff;
         let grade = -cond.gravity_along_mps2 * self.model.mass_kg / meff;
         (coast + (a_table - coast) * scale + grade, d.force_n, meff)
@@ -892,7 +892,7 @@ impl Simulator {
         let st = &c.tr.stations;
         let cond = &c.conds[i];
         let drive = m.drive(v[i]);
-        let fx_total = m.mass_kg * (1.0 + drive.mass_factor) * ax + m.resistance_n(v[i], cond);
+        let fx_total = m.effective_mass_in(&drive) * ax + m.resistance_n(v[i], cond);
         let braking = p.braking(i, v[i], ax);
         // As in the channels, with the axle the passes' searches found.
         let limit = if braking && fx_total >= 0.0 {

@@ -539,7 +539,14 @@ impl VehicleModel {
     /// Effective mass for longitudinal acceleration at `v` [kg]: `m (1 + f_gear)`.
     #[inline]
     pub fn effective_mass_kg(&self, v: f64) -> f64 {
-        self.mass_kg * (1.0 + self.drive(v).mass_factor)
+        self.effective_mass_in(&self.drive(v))
+    }
+
+    /// Effective mass [kg] in the gear of `drive`: `m (1 + f_gear)` (for
+    /// callers that already hold the drive state).
+    #[inline]
+    pub fn effective_mass_in(&self, drive: &DriveState) -> f64 {
+        self.mass_kg * (1.0 + drive.mass_factor)
     }
 
     /// Wheel loads [N] as `(front [inner, outer], rear [inner, outer], roll deg)`
@@ -657,7 +664,7 @@ impl VehicleModel {
             camber_deg,
             resistance_n: self.resistance_n(v, cond),
             drive,
-            meff_kg: self.mass_kg * (1.0 + drive.mass_factor),
+            meff_kg: self.effective_mass_in(&drive),
             grip: cond.grip,
             kappa_abs: cond.curvature_per_m.abs(),
             axle_load0: self.axle_loads0(v, an),
@@ -1032,7 +1039,7 @@ impl VehicleModel {
     /// `(F_drive(v) - R(v)) / m_eff`.
     pub fn max_accel_power(&self, v: f64, cond: &Conditions) -> f64 {
         let d = self.drive(v);
-        (d.force_n - self.resistance_n(v, cond)) / (self.mass_kg * (1.0 + d.mass_factor))
+        (d.force_n - self.resistance_n(v, cond)) / self.effective_mass_in(&d)
     }
 
     /// Top speed [m/s]: the highest speed at which full-throttle thrust still
