@@ -163,3 +163,112 @@ fn the_speed_profile_lap_is_the_full_lap_without_tyre_state() {
         }
     }
 }
+
+/// A steady circle entered at its coasting limit is driven at one steady
+/// speed (issue 8, item 4): on the FS skidpad (two circles of 9.125 m) every
+/// shipped car, at 5 m and 1 m steps, holds the same speed at every station
+/// of a circle from 10 m after the crossing on, within 1e-3 m/s, with no
+/// brake and an even throttle (the drag's share), and that speed is the
+/// 0.25 m step's. Before the fix the 5 m step alternated between coasting at
+/// the limit and throttle below it (12.537 / 12.441 m/s on the
+/// single-seater, brake 1.000 every other station). The tolerance is 1/100
+/// of that saw-tooth and 20 times the step-to-step settling after the entry
+/// (6e-5 m/s at 5 m on the single-seater).
+#[test]
+fn a_steady_circle_entered_at_its_limit_is_driven_steadily() {
+    let track = apex::track::embedded("skidpad").unwrap();
+    let kappa = 1.0 / 9.125;
+    for (name, _) in EMBEDDED_CARS {
+        let car = CarSpec::embedded(name).unwrap().build().unwrap();
+        let steady = |step: f64| {
+            let lap = simulate(
+                &car,
+                &track,
+                &SimOptions {
+                    step_m: step,
+                    ..SimOptions::default()
+                },
+            )
+            .unwrap();
+            // Stations on a circle at least 10 m past the crossing (at 0 m
+            // and half a lap) and 10 m before the next.
+            let half = 0.5 * lap.distance_m;
+            lap.samples
+                .iter()
+                .filter(|s| {
+                    let d = s.s_m % half;
+                    d > 10.0 && d < half - 10.0 && (s.curvature_per_m.abs() - kappa).abs() < 1e-9
+                })
+                .map(|s| (s.v_mps, s.throttle, s.brake))
+                .collect::<Vec<_>>()
+        };
+        let fine = steady(0.25);
+        let v_fine = fine[fine.len() / 4].0;
+        for step in [5.0, 1.0] {
+            let st = steady(step);
+            assert!(st.len() >= 10, "{name}: {} steady stations", st.len());
+            let (lo, hi) = st.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
+                (lo.min(s.0), hi.max(s.0))
+            });
+            let (tlo, thi) = st.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
+                (lo.min(s.1), hi.max(s.1))
+            });
+            let brake = st.iter().map(|s| s.2).fold(0.0, f64::max);
+            println!(
+                "{name} at {step} m: {lo:.4}..{hi:.4} m/s (0.25 m: {v_fine:.4}), throttle {tlo:.4}..{thi:.4}, brake {brake:.4}"
+            );
+            assert!(hi - lo < 1e-3, "{name} at {step} m: {lo:.4}..{hi:.4} m/s");
+            assert!(
+                (lo - v_fine).abs() < 1e-3,
+                "{name} at {step} m: {lo:.4} vs {v_fine:.4} m/s at 0.25 m"
+            );
+            assert!(brake == 0.0, "{name} at {step} m: brake {brake}");
+            assert!(
+                tlo > 0.0 && thi - tlo < 0.005,
+                "{name} at {step} m: throttle {tlo:.4}..{thi:.4}"
+            );
+        }
+    }
+}
+
+/// The 5 m lap of the autocross (constant-radius corners entered at their
+/// limit) is at least as close to the 0.25 m lap as it was before the
+/// steady-corner fix, on every shipped car: the saw-tooth cost time at every
+/// steady corner; holding the steady speed removes that part of the 5 m
+/// error (the rest is the step's own discretisation). Before: the lap-time
+/// error at 5 m [s] of the release before the fix (JSON lap times, 1 ms).
+#[test]
+fn the_5_m_autocross_is_no_further_from_the_fine_step_lap() {
+    const BEFORE_S: &[(&str, f64)] = &[
+        ("gt3.toml", 57.360 - 56.651),
+        ("roadster.toml", 79.480 - 78.848),
+        ("formula-student.toml", 59.235 - 58.598),
+        ("single-seater.toml", 52.930 - 52.742),
+    ];
+    let track = apex::track::embedded("autocross").unwrap();
+    for (name, _) in EMBEDDED_CARS {
+        let car = CarSpec::embedded(name).unwrap().build().unwrap();
+        let lap = |step: f64| {
+            let opts = SimOptions {
+                step_m: step,
+                ..SimOptions::default()
+            };
+            simulate(&car, &track, &opts).unwrap().lap_time_s
+        };
+        let (t5, t_fine) = (lap(5.0), lap(0.25));
+        let before = BEFORE_S
+            .iter()
+            .find(|b| b.0 == *name)
+            .unwrap_or_else(|| panic!("no before figure for {name}"))
+            .1;
+        let err = t5 - t_fine;
+        println!(
+            "{name}: 5 m {t5:.3} s, 0.25 m {t_fine:.3} s: {err:+.3} s (before {before:+.3} s)"
+        );
+        // 1 ms: the before figures' rounding.
+        assert!(
+            err.abs() <= before + 1e-3,
+            "{name}: {err:+.3} s vs {before:+.3} s before"
+        );
+    }
+}

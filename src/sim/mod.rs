@@ -93,6 +93,11 @@ pub struct Simulator {
 const SUBSTEP_CHANGE: f64 = 0.2;
 const MAX_SUBSTEPS: u32 = 512;
 
+/// Tyre force [in g of the car's weight] below which a station's
+/// longitudinal need counts as none, so that rounding at the coasting limit
+/// (need and braking capacity both ~0) does not read as full brake.
+const NEED_TOL_G: f64 = 1e-6;
+
 /// Most laps a periodic pass goes round before it must repeat itself.
 const PERIODIC_LAPS: usize = 10;
 
@@ -496,7 +501,11 @@ impl Simulator {
     /// One explicit step of `v^2` over `ds` from `v0` with accelerations
     /// `f(v, conditions)` at the step's ends (Heun's average, but never
     /// beyond the limit at the step's own start, so every station's
-    /// acceleration is one the car can hold there). `sign` is +1 forward
+    /// acceleration is one the car can hold there; where the acceleration
+    /// changes sign within the step, the speed at which it is zero, see
+    /// below: a corner entered at its coasting limit then reports the
+    /// step's mean deceleration at its first station, a little less than
+    /// coasting gives there). `sign` is +1 forward
     /// (traction), -1 backward (braking). A car whose acceleration depends
     /// strongly on its speed takes `substeps` equal sub-steps with the road
     /// interpolated between the stations (see [`Simulator::substeps`]).
@@ -519,15 +528,25 @@ impl Simulator {
             let u0 = v0 * v0;
             let v_pred = (u0 + sign * 2.0 * a1 * ds).max(0.0).sqrt();
             let a2 = f(v_pred, c1);
-            if sign > 0.0 && a1 > 0.0 && a2 < 0.0 {
-                // The car reaches the speed it can just hold (drag against
-                // power, or the shift rpm in top gear) within the step: it
-                // holds that speed, the zero of `a` linear in `v^2`, instead
-                // of Heun's average, which decelerates it and makes it
-                // oscillate about its top speed.
+            if a1 * a2 < 0.0 {
+                // The acceleration changes sign within the step: the car
+                // reaches the speed it can just hold, where the exact
+                // solution of `du/ds = 2 a(u)` (`u = v^2`) tends without
+                // crossing it. Forward from below: drag against power, or
+                // the shift rpm in top gear. Forward from above: a steady
+                // corner entered at its coasting limit, where the car can
+                // only coast and, a little slower, can already drive.
+                // Backward (braking, `sign < 0`) the mirror cases: a grade
+                // steep enough that braking cannot hold the speed at one
+                // end of the step. The step holds that speed, the zero of
+                // `a` linear in `v^2`, instead of Heun's average or the
+                // start's acceleration, which overshoot it and make the
+                // speed oscillate about it station by station (a saw-tooth
+                // of 0.1 m/s with brake and throttle alternating on the
+                // single-seater's skidpad, 12.537 / 12.441 m/s at 5 m).
                 let u_pred = v_pred * v_pred;
                 let u_eq = u0 + (u_pred - u0) * a1 / (a1 - a2);
-                return u_eq.max(u0).sqrt();
+                return u_eq.clamp(u0.min(u_pred), u0.max(u_pred)).sqrt();
             }
             let a = if sign > 0.0 {
                 a1.min(0.5 * (a1 + a2))
@@ -836,7 +855,10 @@ impl Simulator {
         let bal = m.balance_hinted(&state, cond, ay, h);
         let drive = stage.drive;
         let need = state.fx_total_n;
-        let (throttle, brake) = if need >= 0.0 {
+        // A station at its coasting limit needs no tyre force beyond the
+        // resistance (`need` ~ 0) and has no braking left (`fmax` ~ 0):
+        // rounding must not read that as full brake.
+        let (throttle, brake) = if need >= -NEED_TOL_G * crate::G_MPS2 * m.mass_kg {
             ((need / drive.force_n.max(1e-9)).clamp(0.0, 1.0), 0.0)
         } else {
             let fmax = -(stage.meff_kg * decel(p, h).0 + state.resistance_n);
