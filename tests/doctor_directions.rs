@@ -144,25 +144,7 @@ const EXCEPTIONS: &[(&str, &str, &str, &str)] = &[
         "mid-oversteer",
         "mass.front_weight_fraction",
         "roadster.toml",
-        "the road tyre's peak slip angle grows with load (8.4 to 10.2 deg in Pacejka's 205/60R15 set), so at the baseline's speeds more front weight leaves the front further below its own peak",
-    ),
-    (
-        "braking-instability",
-        "setup.camber_rear_deg",
-        "formula-student.toml",
-        "the FS car has few braking-limited stations on the test circuit and the change flips which axle saturates first at some of them; the count, not the grip change, moves the measure",
-    ),
-    (
-        "braking-darts",
-        "setup.camber_front_deg",
-        "gt3.toml",
-        "the better front camber raises the front's grip and its mean utilisation falls relative to the rear's (util_r - util_f -0.068 -> -0.060, the chart's way), but two of the 49 braking-limited stations stop being braking-limited (front-first 40/40, rear-first 9/7) and the discrete count term moves the measure",
-    ),
-    (
-        "braking-darts",
-        "setup.camber_front_deg",
-        "roadster.toml",
-        "the better front camber raises the front's grip and its mean utilisation falls relative to the rear's (util_r - util_f -0.110 -> -0.099, the chart's way), but one of the 49 braking-limited stations stops being braking-limited (front-first 39/39, rear-first 10/9) and the discrete count term moves the measure",
+        "the road tyre's peak slip angle grows with load (8.4 to 10.2 deg in Pacejka's 205/60R15 set): at the baseline's steady mid-corner stations the front sits at its peak, more front weight pushes it past (its slip stays the peak's) while the rear's share of its own peak falls, and the normalised mid balance moves +0.03 / -0.04 / -0.10 deg at 10 / 5 / 2.5 m steps, within the model's noise",
     ),
     (
         "entry-understeer",

@@ -125,25 +125,19 @@ fn probe(
         return None;
     }
     let m = VehicleModel::new(&car);
-    let (corners, phases) = super::complaint_selection(base, c);
     let (mut sum, mut n) = (0.0, 0usize);
-    for &ci in &corners {
-        let ranges = base.phase_ranges(&base.corners[ci]);
-        for &p in &phases {
-            for i in ranges[p].clone() {
-                let b = &base.samples[i];
-                let cond = Conditions::at(&tr.stations[i]);
-                let st = m.evaluate(b.v_mps, b.ax_mps2, b.ay_mps2, &cond);
-                let bal = m.balance(&st, &cond, b.ay_mps2);
-                sum += crate::sim::normalised_balance_deg(
-                    bal.alpha_f_rad.to_degrees(),
-                    bal.alpha_r_rad.to_degrees(),
-                    bal.alpha_f_peak_rad.to_degrees(),
-                    bal.alpha_r_peak_rad.to_degrees(),
-                );
-                n += 1;
-            }
-        }
+    for i in super::complaint_stations(base, c) {
+        let b = &base.samples[i];
+        let cond = Conditions::at(&tr.stations[i]);
+        let st = m.evaluate(b.v_mps, b.ax_mps2, b.ay_mps2, &cond);
+        let bal = m.balance(&st, &cond, b.ay_mps2);
+        sum += crate::sim::normalised_balance_deg(
+            bal.alpha_f_rad.to_degrees(),
+            bal.alpha_r_rad.to_degrees(),
+            bal.alpha_f_peak_rad.to_degrees(),
+            bal.alpha_r_peak_rad.to_degrees(),
+        );
+        n += 1;
     }
     Some(if n == 0 { 0.0 } else { sum / n as f64 })
 }

@@ -9,9 +9,13 @@
 //! * the complaint's *measure* is read from each lap ([`complaint_measure`]):
 //!   the phase balance `Lap::balance_deg()` (deg, + = understeer) for
 //!   understeer/oversteer complaints (slow/fast-corner complaints read only
-//!   those corners, straight-line stability reads the fast corners), the
-//!   braking tendency ([`BrakingStats::rear_tendency`]) together with the
-//!   entry balance for braking complaints, the lap time for grip complaints;
+//!   those corners, straight-line stability reads the fast corners,
+//!   mid-corner complaints only the steady-cornering stations,
+//!   [`complaint_stations`]), the braking tendency
+//!   ([`BrakingStats::rear_tendency`]) together with the entry balance for
+//!   braking complaints, the lap time for grip complaints; a changed car's
+//!   balance and braking measures are read at the baseline's speeds
+//!   ([`change_measure`]);
 //! * `improvement` = how much the measure got better (deg, tendency units or
 //!   seconds, positive = better);
 //! * `score = improvement - K*dt` with `K = 10` points per second of lap
@@ -358,6 +362,15 @@ pub fn match_complaint(text: &str) -> Result<String, Vec<String>> {
 
 // ------------------------------------------------------------ lap measures
 
+/// Utilisation difference `util_rear - util_front` [-] at which a
+/// braking-limited station counts wholly as one axle's in the rear-first
+/// share ([`BrakingStats::rear_share_smooth`]); nearer the tie it counts in
+/// proportion. Two hundredths of the limit: the utilisation one station of
+/// a braking zone moves by when a setup change moves the braking point by a
+/// fraction of a step, so that a station passing through the tie moves the
+/// share by no more than the utilisations themselves move.
+pub const BRAKING_TIE_UTIL: f64 = 0.02;
+
 /// Which axle saturates first under braking, over the lap's stations.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct BrakingStats {
@@ -367,23 +380,30 @@ pub struct BrakingStats {
     pub rear_first: usize,
     /// Mean `util_rear - util_front` over those stations.
     pub mean_util_rear_minus_front: f64,
+    /// Mean over those stations of `clamp((util_rear - util_front) /
+    /// BRAKING_TIE_UTIL, -1, 1)`: the rear-first minus front-first share with
+    /// the stations near the tie weighted by how far the axles are apart.
+    pub rear_share_smooth: f64,
 }
 
 impl BrakingStats {
     pub fn from_lap(lap: &Lap) -> BrakingStats {
         let mut st = BrakingStats::default();
-        let mut sum = 0.0;
+        let (mut sum, mut share) = (0.0, 0.0);
         for s in &lap.samples {
             match s.limit {
                 Limit::BrakingFront => st.front_first += 1,
                 Limit::BrakingRear => st.rear_first += 1,
                 _ => continue,
             }
-            sum += s.util_rear - s.util_front;
+            let d = s.util_rear - s.util_front;
+            sum += d;
+            share += (d / BRAKING_TIE_UTIL).clamp(-1.0, 1.0);
         }
         let n = st.front_first + st.rear_first;
         if n > 0 {
             st.mean_util_rear_minus_front = sum / n as f64;
+            st.rear_share_smooth = share / n as f64;
         }
         st
     }
@@ -402,18 +422,20 @@ impl BrakingStats {
         }
     }
 
-    /// Rear-first tendency: `(rear_first - front_first)/n + mean(util_r -
-    /// util_f)`, in [-2, 2]; positive = the rear is the axle nearer its limit
-    /// under braking (unstable), negative = the front (stable, the front may
-    /// lock). The utilisation term makes it move continuously with brake
-    /// bias even when every station stays limited by the same axle.
+    /// Rear-first tendency: `rear_share_smooth + mean(util_r - util_f)`, in
+    /// [-2, 2]; positive = the rear is the axle nearer its limit under
+    /// braking (unstable), negative = the front (stable, the front may lock).
+    /// Both terms move continuously with the setup: a station whose axles
+    /// are within [`BRAKING_TIE_UTIL`] of each other counts in proportion
+    /// (the plain count `(rear_first - front_first)/n` jumps by `2/n` when
+    /// one such station changes sides, which a tiny change of the speed
+    /// trace can do), and the utilisation term moves with brake bias even
+    /// when every station stays limited by the same axle.
     pub fn rear_tendency(&self) -> f64 {
-        let n = self.stations();
-        if n == 0 {
+        if self.stations() == 0 {
             return 0.0;
         }
-        (self.rear_first as f64 - self.front_first as f64) / n as f64
-            + self.mean_util_rear_minus_front
+        self.rear_share_smooth + self.mean_util_rear_minus_front
     }
 }
 
@@ -468,9 +490,54 @@ fn phase_index(p: Phase) -> Option<usize> {
 /// of its phase for all corners; the same phase over the slow or fast
 /// corners only; for a straight-line complaint the mean over all phases of
 /// the fast corners (where aero loads dominate).
+///
+/// Mid-corner complaints read the corners' *steady-cornering* stations (see
+/// [`complaint_stations`]).
 pub fn complaint_balance(lap: &Lap, c: &Complaint) -> f64 {
+    let idx = complaint_stations(lap, c);
+    if idx.is_empty() {
+        return 0.0;
+    }
+    idx.iter()
+        .map(|&i| lap.samples[i].balance_norm_deg())
+        .sum::<f64>()
+        / idx.len() as f64
+}
+
+/// Largest `|ax| / |ay|` of a steady-cornering station: the longitudinal
+/// demand under a tenth of the lateral, so the friction ellipse leaves the
+/// lateral capacity within 0.5 % of pure cornering (`1 - sqrt(1 - 0.1^2)`).
+/// The first station of a corner exit, at the apex speed but already under
+/// power (`|ax|/|ay|` 0.3-0.45 on the shipped cars at 5-10 m steps), is
+/// not one: its balance is the rear's traction, which the chart's
+/// mid-corner rules (weight distribution, bars, springs in steady state)
+/// are not about.
+pub const STEADY_AX_RATIO: f64 = 0.1;
+
+/// The stations (indices) a complaint's balance averages: the phase's
+/// stations of the selected corners ([`complaint_selection`]); for a
+/// mid-corner complaint only the mid phase's steady-cornering stations
+/// (`|ax| <= STEADY_AX_RATIO |ay|`), or the whole mid phase of a corner
+/// that has none.
+pub fn complaint_stations(lap: &Lap, c: &Complaint) -> Vec<usize> {
     let (corners, phases) = complaint_selection(lap, c);
-    lap.balance_norm_over(&corners, &phases)
+    let steady = |i: &usize| {
+        let s = &lap.samples[*i];
+        s.ax_mps2.abs() <= STEADY_AX_RATIO * s.ay_mps2.abs()
+    };
+    let mut out = Vec::new();
+    for &ci in &corners {
+        let ranges = lap.phase_ranges(&lap.corners[ci]);
+        for &p in &phases {
+            let all = ranges[p].clone();
+            if c.phase == Phase::Mid && all.clone().any(|i| steady(&i)) {
+                out.extend(all.filter(steady));
+            } else {
+                out.extend(all);
+            }
+        }
+    }
+    out
 }
 
 /// The corners (indices) and phases (0 entry, 1 mid, 2 exit) whose stations
@@ -531,6 +598,14 @@ pub fn complaint_measure(lap: &Lap, c: &Complaint) -> Option<f64> {
     }
 }
 
+/// A complaint's phase as its measure reads it.
+fn phase_words(p: Phase) -> String {
+    match p {
+        Phase::Mid => format!("mid (steady-cornering stations, |ax| <= {STEADY_AX_RATIO} |ay|)"),
+        other => other.as_str().to_string(),
+    }
+}
+
 /// The measure described in words.
 pub fn measure_description(c: &Complaint) -> String {
     let corners = match c.corners {
@@ -541,17 +616,17 @@ pub fn measure_description(c: &Complaint) -> String {
     match c.measure {
         Measure::Understeer => format!(
             "{} balance over {corners} [deg, + = understeer]: should go down",
-            c.phase.as_str()
+            phase_words(c.phase)
         ),
         Measure::Oversteer if c.phase == Phase::Straight => {
             "balance over all phases of the fast corners [deg, + = understeer]: should go up (more stable at speed)".to_string()
         }
         Measure::Oversteer => format!(
             "{} balance over {corners} [deg, + = understeer]: should go up (less oversteer)",
-            c.phase.as_str()
+            phase_words(c.phase)
         ),
-        Measure::BrakingRear => format!("{BRAKING_WEIGHT} x rear-first braking tendency (share of braking-limited stations rear-first minus front-first, plus mean util_rear - util_front) minus the entry balance [deg]: should go down"),
-        Measure::BrakingFront => format!("{BRAKING_WEIGHT} x front-first braking tendency (share front-first minus rear-first, plus mean util_front - util_rear) plus the entry balance [deg]: should go down"),
+        Measure::BrakingRear => format!("{BRAKING_WEIGHT} x rear-first braking tendency at the baseline's braking-limited stations (share rear-first minus front-first, stations within {BRAKING_TIE_UTIL} utilisation of a tie counted in proportion, plus mean util_rear - util_front) minus the entry balance [deg]: should go down"),
+        Measure::BrakingFront => format!("{BRAKING_WEIGHT} x front-first braking tendency at the baseline's braking-limited stations (share front-first minus rear-first, near-ties in proportion, plus mean util_front - util_rear) plus the entry balance [deg]: should go down"),
         Measure::Grip => "lap time [s]: should go down".to_string(),
         Measure::None => "not measurable in the quasi-steady model".to_string(),
     }
@@ -919,20 +994,19 @@ pub fn same_speed_balance(
     same_speed_lap(car, track, step_m, lap).map(|l| l.balance_deg())
 }
 
-/// The complaint's measure for a changed car: balance complaints read the
-/// balance at the baseline's speeds (`same`, from [`same_speed_lap`]);
-/// braking complaints read which axle saturates first from the changed
-/// car's own lap (`lap`) and the entry balance at the baseline's speeds;
-/// grip complaints read the new lap time.
+/// The complaint's measure for a changed car: balance and braking
+/// complaints read it at the baseline's speeds (`same`, from
+/// [`same_speed_lap`]): the balance there, and which axle is nearer its
+/// limit at the baseline's braking-limited stations with the changed car's
+/// utilisations (continuous in the setup: the stations stay the
+/// baseline's, so no station joins or leaves the braking zones because the
+/// changed car's own speed trace moved by a fraction of a step); grip
+/// complaints read the new lap time (`lap`).
 pub fn change_measure(lap: &Lap, same: &Lap, c: &Complaint) -> Option<f64> {
     match c.measure {
-        Measure::Understeer | Measure::Oversteer => complaint_measure(same, c),
-        Measure::BrakingRear => {
-            Some(BRAKING_WEIGHT * BrakingStats::from_lap(lap).rear_tendency() - entry_balance(same))
+        Measure::Understeer | Measure::Oversteer | Measure::BrakingRear | Measure::BrakingFront => {
+            complaint_measure(same, c)
         }
-        Measure::BrakingFront => Some(
-            -BRAKING_WEIGHT * BrakingStats::from_lap(lap).rear_tendency() + entry_balance(same),
-        ),
         Measure::Grip | Measure::None => complaint_measure(lap, c),
     }
 }
