@@ -114,7 +114,12 @@ fn overlay_draws_both_lines_and_the_solvers_offset() {
         .map(|(a, b)| (b - a).abs())
         .enumerate()
         .fold((0, 0.0), |m, (i, d)| if d > m.1 { (i, d) } else { m });
-    assert!(dmax > 0.5, "the lines differ by {dmax:.2} m at most");
+    // The lines must differ well beyond the drawn-gap tolerance below
+    // (0.05 m + 5 %): 0.50 m at most on this car and circuit since the
+    // solver holds the steady speed on steady corners (0.98 m before, when
+    // the search also gained from breaking up the saw-tooth the 5 m step
+    // made on the minimum-curvature line's constant-radius arcs).
+    assert!(dmax > 0.25, "the lines differ by {dmax:.2} m at most");
     let shown = number_after(&text, "offset max");
     assert!(
         (shown - dmax).abs() <= 0.005 + 1e-9,

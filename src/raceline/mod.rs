@@ -33,9 +33,10 @@ use crate::track::mincurv;
 pub use probe::Envelope;
 
 /// Revision of the minimum-time search, part of the line cache's key: a
-/// changed search must not be served a line an earlier one cached under
-/// the same apex version.
-pub const SEARCH_REVISION: u32 = 2;
+/// changed search (or lap solver it drives) must not be served a line an
+/// earlier one cached under the same apex version. 3: the solver holds the
+/// steady speed on steady corners (issue 8).
+pub const SEARCH_REVISION: u32 = 3;
 
 /// Station spacing of the returned line [m] (the solver resamples it).
 pub const LINE_STEP_M: f64 = 1.0;
