@@ -16,7 +16,7 @@ pub const SPEED_KP_PER_S: f64 = 2.0;
 pub const SPEED_KI_PER_S2: f64 = 1.5;
 
 /// Drive force [N] and the derivative of the speed integrator.
-#[inline]
+#[inline(always)]
 pub fn speed_hold(p: &Params, s: &State, target_mps: f64) -> (f64, f64) {
     let vm = &p.vm;
     let m = vm.mass_kg;

@@ -158,7 +158,7 @@ impl Profile {
     /// [`Profile::at`] with the sine computed by `sin` (the time loop
     /// passes one that rotates the previous stage's sine, see
     /// `simulate::SinCosCache`: the phase moves little within a step).
-    #[inline]
+    #[inline(always)]
     pub fn at_by(&self, t: f64, sin: impl Fn(f64) -> f64) -> f64 {
         use std::f64::consts::PI;
         match *self {

@@ -309,7 +309,34 @@ const CNAB2_MAX_H_TYRE: f64 = 8.0;
 /// steering wheel is frozen (an input that jumps would otherwise be
 /// extrapolated across), and where the wheel modes are too fast for the
 /// step.
+///
+/// On an x86-64 CPU with AVX2 the loop runs in a copy compiled for it
+/// ([`run_plan_avx2`]): the model's four-wheel lanes then fit one vector
+/// register instead of two. The arithmetic is the same IEEE operations in
+/// the same order (no fused multiply-adds: Rust never contracts `a * b +
+/// c`), so both copies give the same bits; only the instruction count
+/// differs (a fifth fewer per step).
 pub fn run_plan(p: &Params, plan: &Plan) -> Run {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above), the one
+        // requirement of calling a `target_feature(enable = "avx2")` function.
+        return unsafe { run_plan_avx2(p, plan) };
+    }
+    run_plan_body(p, plan)
+}
+
+/// [`run_plan_body`] compiled with AVX2; the hot callees are
+/// `inline(always)` so that they are compiled into it with the feature.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_plan_avx2(p: &Params, plan: &Plan) -> Run {
+    run_plan_body(p, plan)
+}
+
+/// The time loop itself (see [`run_plan`]).
+#[inline(always)]
+fn run_plan_body(p: &Params, plan: &Plan) -> Run {
     let h = p.options.step_s;
     let ev = Evaluator {
         p,
@@ -488,6 +515,36 @@ fn sample(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The AVX2 copy of the loop and the portable one give the same bits.
+    #[test]
+    fn the_vector_copy_of_the_loop_gives_the_portable_results() {
+        use super::super::{Control, Kind, ModelOptions};
+        let car = crate::car::CarSpec::default_car().build().unwrap();
+        let p = Params::new(&car, ModelOptions::default());
+        for (kind, control) in [
+            (Kind::Sine, Control::None),
+            (Kind::DoubleLaneChange, Control::Esp),
+            (Kind::BrakeInTurn, Control::None),
+        ] {
+            let mut m = Manoeuvre::new(kind, 100.0 / 3.6);
+            m.control = control;
+            m.duration_s = Some(3.0);
+            let plan = Plan::new(&p, &m).unwrap();
+            let (a, b) = (run_plan(&p, &plan), run_plan_body(&p, &plan));
+            assert!(a.samples.len() > 1000, "{kind:?}");
+            assert_eq!(a.samples.len(), b.samples.len(), "{kind:?}");
+            for (x, y) in a.samples.iter().zip(&b.samples) {
+                // Bitwise (NaN slip ratios compare by their bits).
+                assert_eq!(format!("{x:?}"), format!("{y:?}"), "{kind:?}");
+            }
+            assert_eq!(
+                format!("{:?}", a.metrics),
+                format!("{:?}", b.metrics),
+                "{kind:?}"
+            );
+        }
+    }
 
     #[test]
     fn the_sin_cos_cache_agrees_with_sin_cos() {

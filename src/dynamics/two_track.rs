@@ -112,7 +112,7 @@ pub fn derivative(p: &Params, s: &State, u: &Inputs) -> (State, Eval) {
 /// [`derivative`] with the steer's and heading's sines given; the outputs
 /// are written to `out` only with `OUTPUTS` (RK4's inner stages need the
 /// derivative alone).
-#[inline]
+#[inline(always)]
 pub fn derivative_with<const OUTPUTS: bool>(
     p: &Params,
     s: &State,
@@ -229,6 +229,7 @@ pub fn derivative_with<const OUTPUTS: bool>(
 /// front/rear by `drive_front_share`, across each driven axle by its
 /// differential (a locked axle's split does not matter: its wheels turn
 /// together, see [`wheel_accelerations`]).
+#[inline(always)]
 fn drive_torques(p: &Params, s: &State, u: &Inputs) -> [f64; 4] {
     let vm = &p.vm;
     let mut t = [0.0; 4];
@@ -275,6 +276,7 @@ fn brake_torques(p: &Params, u: &Inputs) -> [f64; 4] {
 /// there unless the other torques turn it forward against the brake. A
 /// locked differential makes one shaft of its axle's two wheels (one
 /// inertia `2 I_w`, the sum of the torques).
+#[inline(always)]
 fn wheel_accelerations(
     p: &Params,
     s: &State,
@@ -334,6 +336,7 @@ pub fn wheel_mode_rate(p: &Params, s: &State, u: &Inputs, eval: &Eval) -> f64 {
 /// mean (one shaft); and the fastest limited-slip clutch rate (which
 /// couples the two wheels of an axle). Zero for the single-track model,
 /// which has no wheel spins.
+#[inline(always)]
 pub fn wheel_rates(p: &Params, s: &State, u: &Inputs, eval: &Eval) -> ([f64; 4], f64) {
     if p.options.model != super::ModelKind::TwoTrack {
         return ([0.0; 4], 0.0);

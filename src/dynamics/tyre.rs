@@ -236,7 +236,7 @@ impl FourTyres {
     /// [`combined_mf`] for the four tyres, and their slip stiffnesses
     /// `C_x(max(F_z, 1 N))` (the wheel-spin rates need them; the forces
     /// compute them anyway).
-    #[inline]
+    #[inline(always)]
     pub fn forces(
         &self,
         kappa: [f64; 4],
