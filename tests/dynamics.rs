@@ -7,7 +7,7 @@ use apex::G_MPS2;
 use apex::car::{Car, CarSpec};
 use apex::dynamics::driver::PathDriver;
 use apex::dynamics::manoeuvre::{Plan, Profile, SteerSource};
-use apex::dynamics::simulate::{kinetic_energy, run_plan};
+use apex::dynamics::simulate::{kinetic_energy, run_plan, run_plan_detailed};
 use apex::dynamics::{
     Control, Integrator, Kind, Manoeuvre, ModelKind, ModelOptions, Outcome, Params, Run, TyreModel,
     simulate,
@@ -285,11 +285,8 @@ fn a_coasting_car_without_resistance_keeps_its_energy_and_speed() {
     let c = car("gt3", &NO_RESISTANCE);
     for model in [ModelKind::SingleTrack, ModelKind::TwoTrack] {
         let p = Params::new(&c, options(model, TyreModel::MagicFormula, true));
-        let run = run_plan(&p, &coasting(&p, 0.0, 5.0));
-        let (e0, e1) = (
-            run.samples[0].energy_j,
-            run.samples.last().unwrap().energy_j,
-        );
+        let run = run_plan_detailed(&p, &coasting(&p, 0.0, 5.0));
+        let (e0, e1) = (run.detail[0].energy_j, run.detail.last().unwrap().energy_j);
         assert!((e1 / e0 - 1.0).abs() < 1e-12, "{model:?}: {e0} -> {e1}");
         let v = run.samples.last().unwrap().vx_mps;
         assert!((v - 25.0).abs() < 1e-9, "{model:?}: {v}");
@@ -328,7 +325,7 @@ fn coasting_in_a_turn_the_energy_lost_is_the_work_of_the_tyres() {
     let c = car("gt3", &NO_RESISTANCE);
     for model in [ModelKind::SingleTrack, ModelKind::TwoTrack] {
         let p = Params::new(&c, options(model, TyreModel::MagicFormula, true));
-        let run = run_plan(&p, &coasting(&p, 3f64.to_radians(), 4.0));
+        let run = run_plan_detailed(&p, &coasting(&p, 3f64.to_radians(), 4.0));
         assert!(run.samples.iter().all(|s| s.tyre_power_w <= 1e-9));
         let h = p.options.step_s;
         let work: f64 = run
@@ -336,14 +333,14 @@ fn coasting_in_a_turn_the_energy_lost_is_the_work_of_the_tyres() {
             .windows(2)
             .map(|w| 0.5 * (w[0].tyre_power_w + w[1].tyre_power_w) * h)
             .sum();
-        let de = run.samples.last().unwrap().energy_j - run.samples[0].energy_j;
+        let de = run.detail.last().unwrap().energy_j - run.detail[0].energy_j;
         assert!(de < -1000.0, "{model:?}: the turn costs energy ({de} J)");
         assert!(
             (work / de - 1.0).abs() < 1e-4,
             "{model:?}: energy change {de} J vs tyre work {work} J"
         );
         let e = kinetic_energy(&p, &apex::dynamics::simulate::initial_state(&p, &run.plan));
-        assert!((e / run.samples[0].energy_j - 1.0).abs() < 1e-12);
+        assert!((e / run.detail[0].energy_j - 1.0).abs() < 1e-12);
     }
 }
 
@@ -553,16 +550,16 @@ fn torque_redistribution_sends_drive_rearward_when_an_awd_car_understeers() {
     let circle = |control| {
         let mut m = Manoeuvre::new(Kind::Circle, 30.0 / 3.6);
         m.control = control;
-        simulate(&p, &m).unwrap()
+        apex::dynamics::simulate_detailed(&p, &m).unwrap()
     };
     let (off, on) = (circle(Control::None), circle(Control::Redistribution));
     assert!(
-        off.samples
+        off.detail
             .iter()
             .all(|s| (s.drive_front_share - 0.4).abs() < 1e-12)
     );
     let low = on
-        .samples
+        .detail
         .iter()
         .map(|s| s.drive_front_share)
         .fold(1.0, f64::min);

@@ -367,7 +367,12 @@ pub fn run(cmd: &ManoeuvreCommand) -> Result<String, Error> {
             ),
         ));
     }
-    let run = dynamics::simulate::run_plan(&params, &plan);
+    // The per-tyre detail only when the channels are written (the same run).
+    let run = if cmd.channels.is_some() {
+        dynamics::simulate::run_plan_detailed(&params, &plan)
+    } else {
+        dynamics::simulate::run_plan(&params, &plan)
+    };
     let comparison = if m.control == Control::None {
         Vec::new()
     } else {

@@ -57,8 +57,15 @@ pub const COLUMNS: &[&str] = &[
     "esp_active",
 ];
 
-/// The run as CSV text, one row per sample.
+/// The run as CSV text, one row per sample. The run must carry its
+/// [`super::Detail`]s ([`super::simulate::run_plan_detailed`]): the
+/// per-tyre columns come from them.
 pub fn channels_csv(run: &Run, steering_ratio: f64) -> String {
+    assert_eq!(
+        run.detail.len(),
+        run.samples.len(),
+        "channels_csv needs a run from run_plan_detailed"
+    );
     let mut w = csv::Writer::from_writer(Vec::with_capacity(run.samples.len() * 400));
     let _ = w.write_record(COLUMNS);
     let f = |x: f64, d: usize| {
@@ -69,7 +76,7 @@ pub fn channels_csv(run: &Run, steering_ratio: f64) -> String {
         }
     };
     let deg = |x: f64| f(x.to_degrees(), 4);
-    for s in &run.samples {
+    for (s, d) in run.samples.iter().zip(&run.detail) {
         let mut row: Vec<String> = vec![
             f(s.t_s, 4),
             f(s.x_m, 4),
@@ -88,19 +95,19 @@ pub fn channels_csv(run: &Run, steering_ratio: f64) -> String {
             deg(s.alpha_axle_rad[0]),
             deg(s.alpha_axle_rad[1]),
         ];
-        row.extend(s.alpha_rad.iter().map(|a| deg(*a)));
-        row.extend(s.kappa.iter().map(|k| f(*k, 5)));
-        row.extend(s.fz_n.iter().map(|x| f(*x, 1)));
-        row.extend(s.fx_n.iter().map(|x| f(*x, 1)));
-        row.extend(s.fy_n.iter().map(|x| f(*x, 1)));
-        row.extend(s.brake_nm.iter().map(|x| f(*x, 1)));
+        row.extend(d.alpha_rad.iter().map(|a| deg(*a)));
+        row.extend(d.kappa.iter().map(|k| f(*k, 5)));
+        row.extend(d.fz_n.iter().map(|x| f(*x, 1)));
+        row.extend(d.fx_n.iter().map(|x| f(*x, 1)));
+        row.extend(d.fy_n.iter().map(|x| f(*x, 1)));
+        row.extend(d.brake_nm.iter().map(|x| f(*x, 1)));
         row.extend([
-            f(s.drive_n, 1),
-            f(s.drive_front_share, 3),
+            f(d.drive_n, 1),
+            f(d.drive_front_share, 3),
             f(s.path_deviation_m, 4),
             f(s.ref_x_m, 4),
             f(s.ref_y_m, 4),
-            f(s.roll_deg, 3),
+            f(d.roll_deg, 3),
             (s.esp_active as u8).to_string(),
         ]);
         let _ = w.write_record(&row);

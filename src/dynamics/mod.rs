@@ -46,7 +46,7 @@ pub use control::Control;
 pub use manoeuvre::{Kind, Manoeuvre};
 pub use metrics::Metrics;
 pub use params::Params;
-pub use simulate::{Outcome, Run, Sample, simulate};
+pub use simulate::{Detail, Outcome, Run, Sample, simulate, simulate_detailed};
 
 /// Which vehicle model to integrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]

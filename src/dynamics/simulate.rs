@@ -24,7 +24,9 @@ use super::{
 };
 use crate::InputError;
 
-/// One recorded instant.
+/// One recorded instant: the channels the metrics, the summary and the
+/// trainer's screen read (one per step of every run). The per-tyre
+/// channels are in [`Detail`], recorded only when asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sample {
     pub t_s: f64,
@@ -42,6 +44,22 @@ pub struct Sample {
     pub ax_mps2: f64,
     pub ay_mps2: f64,
     pub alpha_axle_rad: [f64; 2],
+    /// Deviation from the plan's path [m].
+    pub path_deviation_m: f64,
+    /// Where the reference car is [m].
+    pub ref_x_m: f64,
+    pub ref_y_m: f64,
+    pub tyre_power_w: f64,
+    pub esp_active: bool,
+}
+
+/// The rest of a recorded instant (per tyre FL, FR, RL, RR; the drive,
+/// the energies), for the channels CSV and the energy checks: recorded by
+/// [`run_plan_detailed`] only, since a run's metrics do not read it and
+/// writing it at every step would cost more than the metrics themselves.
+/// The model computes these at every step either way; only the copy is saved.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Detail {
     pub alpha_rad: [f64; 4],
     pub kappa: [f64; 4],
     pub fz_n: [f64; 4],
@@ -50,18 +68,12 @@ pub struct Sample {
     pub brake_nm: [f64; 4],
     pub drive_n: f64,
     pub drive_front_share: f64,
-    /// Distance along and deviation from the plan's path [m].
+    /// Distance along the plan's path [m].
     pub path_s_m: f64,
-    pub path_deviation_m: f64,
-    /// Where the reference car is [m].
-    pub ref_x_m: f64,
-    pub ref_y_m: f64,
-    pub tyre_power_w: f64,
     pub resistance_power_w: f64,
     /// Kinetic energy of the body and the wheels [J].
     pub energy_j: f64,
     pub roll_deg: f64,
-    pub esp_active: bool,
 }
 
 /// How a run ended.
@@ -97,6 +109,8 @@ impl Outcome {
 pub struct Run {
     pub plan: Plan,
     pub samples: Vec<Sample>,
+    /// One per sample from [`run_plan_detailed`], empty otherwise.
+    pub detail: Vec<Detail>,
     pub outcome: Outcome,
     pub metrics: Metrics,
     pub step_s: f64,
@@ -108,6 +122,12 @@ pub struct Run {
 pub fn simulate(p: &Params, m: &Manoeuvre) -> Result<Run, InputError> {
     let plan = Plan::new(p, m)?;
     Ok(run_plan(p, &plan))
+}
+
+/// [`simulate`] with the per-tyre [`Detail`] of every sample.
+pub fn simulate_detailed(p: &Params, m: &Manoeuvre) -> Result<Run, InputError> {
+    let plan = Plan::new(p, m)?;
+    Ok(run_plan_detailed(p, &plan))
 }
 
 /// Sine and cosine of an angle from those of a nearby angle: within
@@ -317,26 +337,36 @@ const CNAB2_MAX_H_TYRE: f64 = 8.0;
 /// c`), so both copies give the same bits; only the instruction count
 /// differs (a fifth fewer per step).
 pub fn run_plan(p: &Params, plan: &Plan) -> Run {
+    run_plan_dispatch::<false>(p, plan)
+}
+
+/// [`run_plan`] recording the [`Detail`] of every sample as well (the
+/// same run: the same steps, samples and metrics).
+pub fn run_plan_detailed(p: &Params, plan: &Plan) -> Run {
+    run_plan_dispatch::<true>(p, plan)
+}
+
+fn run_plan_dispatch<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2 (checked just above), the one
         // requirement of calling a `target_feature(enable = "avx2")` function.
-        return unsafe { run_plan_avx2(p, plan) };
+        return unsafe { run_plan_avx2::<DETAIL>(p, plan) };
     }
-    run_plan_body(p, plan)
+    run_plan_body::<DETAIL>(p, plan)
 }
 
 /// [`run_plan_body`] compiled with AVX2; the hot callees are
 /// `inline(always)` so that they are compiled into it with the feature.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn run_plan_avx2(p: &Params, plan: &Plan) -> Run {
-    run_plan_body(p, plan)
+fn run_plan_avx2<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
+    run_plan_body::<DETAIL>(p, plan)
 }
 
 /// The time loop itself (see [`run_plan`]).
 #[inline(always)]
-fn run_plan_body(p: &Params, plan: &Plan) -> Run {
+fn run_plan_body<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
     let h = p.options.step_s;
     let ev = Evaluator {
         p,
@@ -350,6 +380,7 @@ fn run_plan_body(p: &Params, plan: &Plan) -> Run {
     let mut s = initial_state(p, plan);
     let n = (plan.duration_s / h).round().max(1.0) as usize;
     let mut samples = Vec::with_capacity(n + 1);
+    let mut detail = Vec::with_capacity(if DETAIL { n + 1 } else { 0 });
     let mut next_ctrl = 0.0;
     let mut outcome = Outcome::Completed;
     let mut substepped = 0;
@@ -377,6 +408,9 @@ fn run_plan_body(p: &Params, plan: &Plan) -> Run {
             history = None;
         }
         samples.push(sample(p, plan, t, &s, &e, &u, ctrl.held.esp_braking));
+        if DETAIL {
+            detail.push(sample_detail(p, plan, &s, &e, &u));
+        }
         if let Some(o) = stop(p, plan, &s, samples.last().expect("pushed")) {
             outcome = o;
             break;
@@ -418,6 +452,7 @@ fn run_plan_body(p: &Params, plan: &Plan) -> Run {
     Run {
         plan: plan.clone(),
         samples,
+        detail,
         outcome,
         metrics,
         step_s: h,
@@ -468,6 +503,7 @@ fn stop(p: &Params, plan: &Plan, s: &State, last: &Sample) -> Option<Outcome> {
     None
 }
 
+#[inline(always)]
 fn sample(
     p: &Params,
     plan: &Plan,
@@ -492,6 +528,16 @@ fn sample(
         ax_mps2: e.ax_mps2,
         ay_mps2: e.ay_mps2,
         alpha_axle_rad: e.alpha_axle_rad,
+        path_deviation_m: at.deviation_m,
+        ref_x_m: s.ref_x,
+        ref_y_m: s.ref_y,
+        tyre_power_w: e.tyre_power_w,
+        esp_active,
+    }
+}
+
+fn sample_detail(p: &Params, plan: &Plan, s: &State, e: &Eval, u: &Inputs) -> Detail {
+    Detail {
         alpha_rad: e.alpha_rad,
         kappa: e.kappa,
         fz_n: e.fz_n,
@@ -500,15 +546,10 @@ fn sample(
         brake_nm: e.brake_nm,
         drive_n: u.drive_n,
         drive_front_share: u.drive_front_share,
-        path_s_m: at.s_m,
-        path_deviation_m: at.deviation_m,
-        ref_x_m: s.ref_x,
-        ref_y_m: s.ref_y,
-        tyre_power_w: e.tyre_power_w,
+        path_s_m: plan.path.locate(s.x, s.y, s.psi).s_m,
         resistance_power_w: e.resistance_power_w,
         energy_j: kinetic_energy(p, s),
         roll_deg: e.roll_deg,
-        esp_active,
     }
 }
 
@@ -531,13 +572,24 @@ mod tests {
             m.control = control;
             m.duration_s = Some(3.0);
             let plan = Plan::new(&p, &m).unwrap();
-            let (a, b) = (run_plan(&p, &plan), run_plan_body(&p, &plan));
+            let (a, b) = (
+                run_plan_detailed(&p, &plan),
+                run_plan_body::<true>(&p, &plan),
+            );
             assert!(a.samples.len() > 1000, "{kind:?}");
             assert_eq!(a.samples.len(), b.samples.len(), "{kind:?}");
             for (x, y) in a.samples.iter().zip(&b.samples) {
+                assert_eq!(format!("{x:?}"), format!("{y:?}"), "{kind:?}");
+            }
+            assert_eq!(a.detail.len(), a.samples.len());
+            for (x, y) in a.detail.iter().zip(&b.detail) {
                 // Bitwise (NaN slip ratios compare by their bits).
                 assert_eq!(format!("{x:?}"), format!("{y:?}"), "{kind:?}");
             }
+            // The lean run is the same run.
+            let lean = run_plan(&p, &plan);
+            assert!(lean.detail.is_empty());
+            assert_eq!(format!("{:?}", lean.samples), format!("{:?}", a.samples));
             assert_eq!(
                 format!("{:?}", a.metrics),
                 format!("{:?}", b.metrics),

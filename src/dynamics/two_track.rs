@@ -29,7 +29,7 @@
 
 use super::params::Params;
 use super::state::State;
-use super::tyre::TyreForce;
+use super::tyre::FourForces;
 use super::{Eval, Inputs, Trig, TyreModel};
 use crate::car::Differential;
 
@@ -89,16 +89,14 @@ pub fn wheel_steer(p: &Params, steer: f64) -> [f64; 4] {
 /// Sine and cosine of each wheel's steer, from one `sin_cos` of the
 /// steer and the toe's (constant) by the angle-sum rule.
 #[inline]
-fn wheel_steer_sin_cos(p: &Params, steer: (f64, f64)) -> [(f64, f64); 4] {
+fn wheel_steer_sin_cos(p: &Params, steer: (f64, f64)) -> ([f64; 4], [f64; 4]) {
     let (sd, cd) = steer;
     let (st, ct) = p.toe_sin_cos[0];
     let (sr, cr) = p.toe_sin_cos[1];
-    [
-        (sd * ct - cd * st, cd * ct + sd * st),
-        (sd * ct + cd * st, cd * ct - sd * st),
-        (-sr, cr),
-        (sr, cr),
-    ]
+    (
+        [sd * ct - cd * st, sd * ct + cd * st, -sr, sr],
+        [cd * ct + sd * st, cd * ct - sd * st, cr, cr],
+    )
 }
 
 /// State derivative and outputs of the two-track model (body, wheels and
@@ -122,11 +120,9 @@ pub fn derivative_with<const OUTPUTS: bool>(
 ) -> State {
     let vm = &p.vm;
     let loads = p.tyre_loads(s);
-    let steer = wheel_steer_sin_cos(p, trig.steer);
     // Lane by lane over the four wheels (straight-line loops the compiler
     // runs in vector registers), the rare large slip angle fixed after.
-    let sin_d = steer.map(|x| x.0);
-    let cos_d = steer.map(|x| x.1);
+    let (sin_d, cos_d) = wheel_steer_sin_cos(p, trig.steer);
     let (mut uw, mut ww, mut inv) = ([0.0; 4], [0.0; 4], [0.0; 4]);
     let (mut alpha, mut kappa) = ([0.0; 4], [0.0; 4]);
     for i in 0..4 {
@@ -155,13 +151,11 @@ pub fn derivative_with<const OUTPUTS: bool>(
     let (force, slip_stiffness) = match p.options.tyres {
         TyreModel::MagicFormula => p.tyres.forces(kappa, alpha, loads.fz_n, loads.camber_deg),
         TyreModel::Linear => {
-            let mut f = [TyreForce::default(); 4];
-            for (i, f) in f.iter_mut().enumerate() {
-                *f = TyreForce {
-                    fx: p.c_kappa_tyre[i] * kappa[i],
-                    fy: p.c_alpha_tyre[i] * alpha[i],
-                    fx_max: f64::INFINITY,
-                };
+            let mut f = FourForces::default();
+            for i in 0..4 {
+                f.fx[i] = p.c_kappa_tyre[i] * kappa[i];
+                f.fy[i] = p.c_alpha_tyre[i] * alpha[i];
+                f.fx_max[i] = f64::INFINITY;
             }
             (f, p.c_kappa_tyre)
         }
@@ -169,8 +163,7 @@ pub fn derivative_with<const OUTPUTS: bool>(
     let drive = drive_torques(p, s, u);
     let brake = brake_torques(p, u);
     let mut ds = State::default();
-    let fx = force.map(|f| f.fx);
-    let fy = force.map(|f| f.fy);
+    let (fx, fy) = (force.fx, force.fy);
     let (mut fxb, mut fyb, mut mzi, mut power) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
     let mut roll_torque = [0.0; 4];
     for i in 0..4 {
@@ -215,7 +208,7 @@ pub fn derivative_with<const OUTPUTS: bool>(
     out.fz_n = loads.fz_n;
     out.fx_n = fx;
     out.fy_n = fy;
-    out.fx_max_n = force.map(|f| f.fx_max);
+    out.fx_max_n = force.fx_max;
     out.slip_stiffness_n = slip_stiffness;
     out.tyre_power_w = tyre_power;
     out.resistance_power_w = roll_power - drag * s.vx;
@@ -280,13 +273,13 @@ fn brake_torques(p: &Params, u: &Inputs) -> [f64; 4] {
 fn wheel_accelerations(
     p: &Params,
     s: &State,
-    force: &[TyreForce; 4],
+    force: &FourForces,
     drive: &[f64; 4],
     brake: &[f64; 4],
     roll: &[f64; 4],
     ds: &mut State,
 ) {
-    let free = |i: usize| drive[i] - force[i].fx * p.radius_m[i / 2] - roll[i];
+    let free = |i: usize| drive[i] - force.fx[i] * p.radius_m[i / 2] - roll[i];
     let accel = |omega: f64, net_free: f64, brake: f64, inertia: f64| {
         if omega > 0.0 {
             (net_free - brake) / inertia

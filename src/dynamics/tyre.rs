@@ -13,6 +13,15 @@ pub struct TyreForce {
     pub fx_max: f64,
 }
 
+/// The forces of four tyres lane by lane (FL, FR, RL, RR) [N]: what
+/// [`FourTyres::forces`] gives, each field one vector of four.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FourForces {
+    pub fx: [f64; 4],
+    pub fy: [f64; 4],
+    pub fx_max: [f64; 4],
+}
+
 /// The normalised pure-slip curve of a Magic Formula,
 /// `g(s) = F(s x_pk)/D = sin(C atan(u - E (u - atan u)))` with
 /// `u = s (B x)_pk`: it depends on the shape `C` and curvature `E` only
@@ -243,13 +252,14 @@ impl FourTyres {
         alpha: [f64; 4],
         fz: [f64; 4],
         camber_deg: [f64; 4],
-    ) -> ([TyreForce; 4], [f64; 4]) {
+    ) -> (FourForces, [f64; 4]) {
         if !self.circle {
-            let mut out = [TyreForce::default(); 4];
+            let mut out = FourForces::default();
             let mut stiffness = [0.0; 4];
-            for (i, o) in out.iter_mut().enumerate() {
+            for i in 0..4 {
                 let c = &self.axles[i / 2];
-                *o = combined_mf(c, kappa[i], alpha[i], fz[i], camber_deg[i]);
+                let f = combined_mf(c, kappa[i], alpha[i], fz[i], camber_deg[i]);
+                (out.fx[i], out.fy[i], out.fx_max[i]) = (f.fx, f.fy, f.fx_max);
                 stiffness[i] = c.tyre.slip_stiffness(fz[i].max(1.0));
             }
             return (out, stiffness);
@@ -297,23 +307,19 @@ impl FourTyres {
             inv_s[i] = (1.0 + si) * q;
             z[i] = si * si * q;
         }
-        let mut out = [TyreForce::default(); 4];
-        for (i, o) in out.iter_mut().enumerate() {
+        let mut out = FourForces::default();
+        for i in 0..4 {
             let c = &self.axles[i / 2];
-            *o = if fz[i] <= 0.0 {
-                TyreForce::default()
+            (out.fx[i], out.fy[i], out.fx_max[i]) = if fz[i] <= 0.0 {
+                (0.0, 0.0, 0.0)
             } else if s[i] < 1e-12 {
-                TyreForce {
-                    fx: cx[i] * kappa[i],
-                    fy: cy[i] * alpha[i],
-                    fx_max: fx_max[i],
-                }
+                (cx[i] * kappa[i], cy[i] * alpha[i], fx_max[i])
             } else {
-                TyreForce {
-                    fx: dx[i] * sx[i] * inv_s[i] * c.long.at_z(z[i]),
-                    fy: dy[i] * sy[i] * inv_s[i] * c.lat.at_z(z[i]),
-                    fx_max: fx_max[i],
-                }
+                (
+                    dx[i] * sx[i] * inv_s[i] * c.long.at_z(z[i]),
+                    dy[i] * sy[i] * inv_s[i] * c.lat.at_z(z[i]),
+                    fx_max[i],
+                )
             };
         }
         (out, cx)
@@ -439,13 +445,13 @@ mod tests {
                 let want = combined_mf(if i < 2 { &cf } else { &cr }, k[i], a[i], z[i], c[i]);
                 let tol = 1e-9 * (want.fx_max.abs() + 1.0);
                 assert!(
-                    (got[i].fx - want.fx).abs() < tol,
+                    (got.fx[i] - want.fx).abs() < tol,
                     "{i}: {got:?} vs {want:?}"
                 );
-                assert!((got[i].fy - want.fy).abs() < 1e-9 * (want.fy.abs() + 1e3));
-                assert!((got[i].fx_max - want.fx_max).abs() < tol);
+                assert!((got.fy[i] - want.fy).abs() < 1e-9 * (want.fy.abs() + 1e3));
+                assert!((got.fx_max[i] - want.fx_max).abs() < tol);
                 let t = if i < 2 { &f } else { &r };
-                assert!((got[i].fx_max - t.fx_max(z[i], c[i])).abs() < tol);
+                assert!((got.fx_max[i] - t.fx_max(z[i], c[i])).abs() < tol);
                 assert_eq!(stiffness[i], t.slip_stiffness(z[i].max(1.0)));
             }
         }
