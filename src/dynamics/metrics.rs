@@ -329,14 +329,26 @@ impl<'a> Deviations<'a> {
             let q = &samples[k];
             (q.ref_x_m - s.x_m).powi(2) + (q.ref_y_m - s.y_m).powi(2)
         };
+        // Each distance computed once (the walk stops at the first that
+        // does not improve; a NaN stops it, as a failed comparison).
         let mut best = d2(near);
-        while near + 1 < samples.len() && d2(near + 1) <= best {
-            near += 1;
-            best = d2(near);
+        while near + 1 < samples.len() {
+            let next = d2(near + 1);
+            if next <= best {
+                near += 1;
+                best = next;
+            } else {
+                break;
+            }
         }
-        while near > 0 && d2(near - 1) < best {
-            near -= 1;
-            best = d2(near);
+        while near > 0 {
+            let prev = d2(near - 1);
+            if prev < best {
+                near -= 1;
+                best = prev;
+            } else {
+                break;
+            }
         }
         self.near = Some(near);
         best.sqrt()

@@ -162,7 +162,9 @@ impl Params {
     /// hundred instructions at every evaluation); zero beyond the table.
     #[inline]
     pub fn drive_floor_n(&self, v: f64) -> f64 {
-        let i = (v.max(0.0) / DRIVE_FLOOR_BIN_MPS) as usize;
+        // Through u32 (one conversion instruction; usize's take several on
+        // x86-64): a speed past u32's range saturates, beyond the table too.
+        let i = (v.max(0.0) / DRIVE_FLOOR_BIN_MPS) as u32 as usize;
         self.drive_floor.get(i).copied().unwrap_or(0.0)
     }
 

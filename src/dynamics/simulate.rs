@@ -167,13 +167,58 @@ impl SinCosCache {
     }
 }
 
+/// Three [`SinCosCache`]s in the lanes of one vector (the fourth lane
+/// idle at angle 0): each lane remembers its own angle and takes the
+/// same branch on its own difference as a cache of its own would, so the
+/// results are those of three caches to the bit (tested), for one
+/// rotation of four lanes instead of three scalar ones.
+#[derive(Debug)]
+pub struct SinCosCache3(std::cell::Cell<[[f64; 4]; 3]>);
+
+impl Default for SinCosCache3 {
+    /// Remembering angle 0 in every lane.
+    fn default() -> Self {
+        SinCosCache3(std::cell::Cell::new([[0.0; 4], [0.0; 4], [1.0; 4]]))
+    }
+}
+
+impl SinCosCache3 {
+    /// `(sin a_i, cos a_i)` for the three angles.
+    #[inline(always)]
+    pub fn sin_cos(&self, a: [f64; 3]) -> [(f64, f64); 3] {
+        let [a0, s0, c0] = self.0.get();
+        let a = [a[0], a[1], a[2], 0.0];
+        let (mut d, mut s, mut c) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        for i in 0..4 {
+            d[i] = a[i] - a0[i];
+            let d2 = d[i] * d[i];
+            let sd = d[i]
+                * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+            let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+            s[i] = s0[i] * cd + c0[i] * sd;
+            c[i] = c0[i] * cd - s0[i] * sd;
+        }
+        let near = |x: f64| x.abs() < 0.01;
+        if !(near(d[0]) && near(d[1]) && near(d[2])) {
+            let (mut a0, mut s0, mut c0) = (a0, s0, c0);
+            for i in 0..3 {
+                if !near(d[i]) {
+                    (s[i], c[i]) = crate::vehicle::fastmath::sin_cos(a[i]);
+                    (a0[i], s0[i], c0[i]) = (a[i], s[i], c[i]);
+                }
+            }
+            self.0.set([a0, s0, c0]);
+        }
+        [(s[0], c[0]), (s[1], c[1]), (s[2], c[2])]
+    }
+}
+
 /// The model evaluated at `(t, s)` with the controllers' held outputs.
 struct Evaluator<'a> {
     p: &'a Params,
     plan: &'a Plan,
-    steer: SinCosCache,
-    heading: SinCosCache,
-    ref_heading: SinCosCache,
+    /// Of the road-wheel steer, the heading and the reference car's heading.
+    trig: SinCosCache3,
     /// Of an open-loop sine's phase.
     phase: SinCosCache,
 }
@@ -233,10 +278,8 @@ impl Evaluator<'_> {
         out: &mut Eval,
     ) -> (State, Inputs) {
         let (u, dint, steer_rate) = self.inputs(t, s, held);
-        let trig = Trig {
-            steer: self.steer.sin_cos(u.steer_rad),
-            heading: self.heading.sin_cos(s.psi),
-        };
+        let [steer, heading, ref_heading] = self.trig.sin_cos([u.steer_rad, s.psi, s.ref_psi]);
+        let trig = Trig { steer, heading };
         let mut ds = match self.p.options.model {
             ModelKind::SingleTrack => {
                 let (ds, e) = single_track::derivative_with(self.p, s, &u, &trig);
@@ -249,7 +292,6 @@ impl Evaluator<'_> {
         };
         ds.speed_int = dint;
         ds.steer_d = steer_rate;
-        let ref_heading = self.ref_heading.sin_cos(s.ref_psi);
         reference::derivative(self.p, s, u.steer_rad, ref_heading, &mut ds);
         (ds, u)
     }
@@ -371,9 +413,7 @@ fn run_plan_body<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
     let ev = Evaluator {
         p,
         plan,
-        steer: SinCosCache::default(),
-        heading: SinCosCache::default(),
-        ref_heading: SinCosCache::default(),
+        trig: SinCosCache3::default(),
         phase: SinCosCache::default(),
     };
     let mut ctrl = Controller::new(p, plan.control);
@@ -595,6 +635,31 @@ mod tests {
                 format!("{:?}", b.metrics),
                 "{kind:?}"
             );
+        }
+    }
+
+    /// The three-lane cache gives three scalar caches' results to the bit,
+    /// through small steps, jumps and NaN.
+    #[test]
+    fn the_three_lane_cache_is_three_caches() {
+        let lanes = SinCosCache3::default();
+        let single = [(); 3].map(|_| SinCosCache::default());
+        let mut a = [0.0f64, 1.0, -2.0];
+        for k in 0..20_000 {
+            let kf = k as f64;
+            a[0] += 0.004 * (0.01 * kf).sin();
+            a[1] += if k % 997 == 0 { 0.5 } else { 0.0031 };
+            a[2] = -2.0 + 0.3 * (0.002 * kf).sin() + if k % 1500 < 3 { 0.02 } else { 0.0 };
+            let x = if k == 5000 { [f64::NAN, a[1], a[2]] } else { a };
+            let got = lanes.sin_cos(x);
+            for i in 0..3 {
+                let want = single[i].sin_cos(x[i]);
+                assert_eq!(
+                    (got[i].0.to_bits(), got[i].1.to_bits()),
+                    (want.0.to_bits(), want.1.to_bits()),
+                    "lane {i} at step {k}"
+                );
+            }
         }
     }
 
