@@ -150,6 +150,7 @@ pub struct PathPosition {
 impl Path {
     /// Position of the point `(x, y)` relative to the path; `heading` (the
     /// car's) resolves which lap of a circle it is on.
+    #[inline(always)]
     pub fn locate(&self, x: f64, y: f64, heading: f64) -> PathPosition {
         match self {
             Path::Straight => PathPosition {

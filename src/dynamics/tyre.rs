@@ -86,14 +86,47 @@ impl UnitCurve {
     /// read at the same slip).
     #[inline]
     pub fn at_z(&self, z: f64) -> f64 {
-        let x = z * UNIT_CURVE_N as f64;
-        // Through u32: one conversion instruction each way (usize's take
-        // several on x86-64 without AVX-512); `z` is in [0, 1].
-        let i = (x as u32).min(UNIT_CURVE_N as u32 - 1);
-        let t = x - f64::from(i);
-        let i = i as usize;
+        let (i, t) = interval(z);
         let [a, b, c, d] = self.coef[i];
         ((a * t + b) * t + c) * t + d
+    }
+}
+
+/// The interval of `z` in `[0, 1]` and the position `t` in it.
+#[inline(always)]
+fn interval(z: f64) -> (usize, f64) {
+    let x = z * UNIT_CURVE_N as f64;
+    // Through u32: one conversion instruction each way (usize's take
+    // several on x86-64 without AVX-512); `z` is in [0, 1].
+    let i = (x as u32).min(UNIT_CURVE_N as u32 - 1);
+    (i as usize, x - f64::from(i))
+}
+
+/// An axle's longitudinal and lateral [`UnitCurve`]s interleaved, each
+/// interval's eight coefficients in one 64-byte line: both curves are
+/// read at the same `z`, so one interval look-up and one cache line serve
+/// the two reads (the same coefficients and arithmetic as two `at_z`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurvePair {
+    coef: Box<[[f64; 8]; UNIT_CURVE_N]>,
+}
+
+impl CurvePair {
+    pub fn new(long: &UnitCurve, lat: &UnitCurve) -> CurvePair {
+        let mut coef = Box::new([[0.0; 8]; UNIT_CURVE_N]);
+        for (i, c) in coef.iter_mut().enumerate() {
+            c[..4].copy_from_slice(&long.coef[i]);
+            c[4..].copy_from_slice(&lat.coef[i]);
+        }
+        CurvePair { coef }
+    }
+
+    /// `(long.at_z(z), lat.at_z(z))`.
+    #[inline(always)]
+    pub fn at_z(&self, z: f64) -> (f64, f64) {
+        let (i, t) = interval(z);
+        let [a, b, c, d, e, f, g, h] = self.coef[i];
+        (((a * t + b) * t + c) * t + d, ((e * t + f) * t + g) * t + h)
     }
 }
 
@@ -205,6 +238,8 @@ pub struct FourTyres {
     /// Every tyre has the plain ellipse (`n = 2`), the fast path.
     circle: bool,
     axles: [TyreCurves; 2],
+    /// Each axle's two curves interleaved (the fast path's reads).
+    pairs: [CurvePair; 2],
 }
 
 /// `max` without NaN handling (one instruction; the inputs are finite).
@@ -233,6 +268,7 @@ impl FourTyres {
             k_long: lane(&|c| c.k_long),
             k_lat: lane(&|c| c.k_lat),
             circle: front.ellipse_n == 2.0 && rear.ellipse_n == 2.0,
+            pairs: [0, 1].map(|a| CurvePair::new(&axles[a].long, &axles[a].lat)),
             axles,
         }
     }
@@ -309,15 +345,15 @@ impl FourTyres {
         }
         let mut out = FourForces::default();
         for i in 0..4 {
-            let c = &self.axles[i / 2];
             (out.fx[i], out.fy[i], out.fx_max[i]) = if fz[i] <= 0.0 {
                 (0.0, 0.0, 0.0)
             } else if s[i] < 1e-12 {
                 (cx[i] * kappa[i], cy[i] * alpha[i], fx_max[i])
             } else {
+                let (gx, gy) = self.pairs[i / 2].at_z(z[i]);
                 (
-                    dx[i] * sx[i] * inv_s[i] * c.long.at_z(z[i]),
-                    dy[i] * sy[i] * inv_s[i] * c.lat.at_z(z[i]),
+                    dx[i] * sx[i] * inv_s[i] * gx,
+                    dy[i] * sy[i] * inv_s[i] * gy,
                     fx_max[i],
                 )
             };
@@ -396,6 +432,18 @@ mod tests {
             assert!((table.at(1.0) - 1.0).abs() < 1e-7, "peak at s = 1");
             let far = magic_formula(1e6 * pk, 1.0, c, 1.0, e);
             assert!((table.at(1e6) - far).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn a_curve_pair_reads_its_two_curves() {
+        let c = tyre();
+        let pair = CurvePair::new(&c.long, &c.lat);
+        for k in 0..=20_000 {
+            let z = k as f64 / 20_000.0 + if k % 7 == 0 { 1e-9 } else { 0.0 };
+            let (x, y) = pair.at_z(z.min(1.0));
+            assert_eq!(x.to_bits(), c.long.at_z(z.min(1.0)).to_bits(), "{z}");
+            assert_eq!(y.to_bits(), c.lat.at_z(z.min(1.0)).to_bits(), "{z}");
         }
     }
 
