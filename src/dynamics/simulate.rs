@@ -601,6 +601,15 @@ mod tests {
     #[test]
     fn the_vector_copy_of_the_loop_gives_the_portable_results() {
         use super::super::{Control, Kind, ModelOptions};
+        #[cfg(target_arch = "x86_64")]
+        let vector = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let vector = false;
+        if !vector {
+            eprintln!(
+                "no AVX2 here: both copies are the portable one (only lean = detailed is checked)"
+            );
+        }
         let car = crate::car::CarSpec::default_car().build().unwrap();
         let p = Params::new(&car, ModelOptions::default());
         for (kind, control) in [
