@@ -24,7 +24,9 @@ use super::{
 };
 use crate::InputError;
 
-/// One recorded instant.
+/// One recorded instant: the channels the metrics, the summary and the
+/// trainer's screen read (one per step of every run). The per-tyre
+/// channels are in [`Detail`], recorded only when asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sample {
     pub t_s: f64,
@@ -42,6 +44,22 @@ pub struct Sample {
     pub ax_mps2: f64,
     pub ay_mps2: f64,
     pub alpha_axle_rad: [f64; 2],
+    /// Deviation from the plan's path [m].
+    pub path_deviation_m: f64,
+    /// Where the reference car is [m].
+    pub ref_x_m: f64,
+    pub ref_y_m: f64,
+    pub tyre_power_w: f64,
+    pub esp_active: bool,
+}
+
+/// The rest of a recorded instant (per tyre FL, FR, RL, RR; the drive,
+/// the energies), for the channels CSV and the energy checks: recorded by
+/// [`run_plan_detailed`] only, since a run's metrics do not read it and
+/// writing it at every step would cost more than the metrics themselves.
+/// The model computes these at every step either way; only the copy is saved.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Detail {
     pub alpha_rad: [f64; 4],
     pub kappa: [f64; 4],
     pub fz_n: [f64; 4],
@@ -50,18 +68,12 @@ pub struct Sample {
     pub brake_nm: [f64; 4],
     pub drive_n: f64,
     pub drive_front_share: f64,
-    /// Distance along and deviation from the plan's path [m].
+    /// Distance along the plan's path [m].
     pub path_s_m: f64,
-    pub path_deviation_m: f64,
-    /// Where the reference car is [m].
-    pub ref_x_m: f64,
-    pub ref_y_m: f64,
-    pub tyre_power_w: f64,
     pub resistance_power_w: f64,
     /// Kinetic energy of the body and the wheels [J].
     pub energy_j: f64,
     pub roll_deg: f64,
-    pub esp_active: bool,
 }
 
 /// How a run ended.
@@ -97,6 +109,8 @@ impl Outcome {
 pub struct Run {
     pub plan: Plan,
     pub samples: Vec<Sample>,
+    /// One per sample from [`run_plan_detailed`], empty otherwise.
+    pub detail: Vec<Detail>,
     pub outcome: Outcome,
     pub metrics: Metrics,
     pub step_s: f64,
@@ -108,6 +122,12 @@ pub struct Run {
 pub fn simulate(p: &Params, m: &Manoeuvre) -> Result<Run, InputError> {
     let plan = Plan::new(p, m)?;
     Ok(run_plan(p, &plan))
+}
+
+/// [`simulate`] with the per-tyre [`Detail`] of every sample.
+pub fn simulate_detailed(p: &Params, m: &Manoeuvre) -> Result<Run, InputError> {
+    let plan = Plan::new(p, m)?;
+    Ok(run_plan_detailed(p, &plan))
 }
 
 /// Sine and cosine of an angle from those of a nearby angle: within
@@ -147,13 +167,58 @@ impl SinCosCache {
     }
 }
 
+/// Three [`SinCosCache`]s in the lanes of one vector (the fourth lane
+/// idle at angle 0): each lane remembers its own angle and takes the
+/// same branch on its own difference as a cache of its own would, so the
+/// results are those of three caches to the bit (tested), for one
+/// rotation of four lanes instead of three scalar ones.
+#[derive(Debug)]
+pub struct SinCosCache3(std::cell::Cell<[[f64; 4]; 3]>);
+
+impl Default for SinCosCache3 {
+    /// Remembering angle 0 in every lane.
+    fn default() -> Self {
+        SinCosCache3(std::cell::Cell::new([[0.0; 4], [0.0; 4], [1.0; 4]]))
+    }
+}
+
+impl SinCosCache3 {
+    /// `(sin a_i, cos a_i)` for the three angles.
+    #[inline(always)]
+    pub fn sin_cos(&self, a: [f64; 3]) -> [(f64, f64); 3] {
+        let [a0, s0, c0] = self.0.get();
+        let a = [a[0], a[1], a[2], 0.0];
+        let (mut d, mut s, mut c) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        for i in 0..4 {
+            d[i] = a[i] - a0[i];
+            let d2 = d[i] * d[i];
+            let sd = d[i]
+                * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+            let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+            s[i] = s0[i] * cd + c0[i] * sd;
+            c[i] = c0[i] * cd - s0[i] * sd;
+        }
+        let near = |x: f64| x.abs() < 0.01;
+        if !(near(d[0]) && near(d[1]) && near(d[2])) {
+            let (mut a0, mut s0, mut c0) = (a0, s0, c0);
+            for i in 0..3 {
+                if !near(d[i]) {
+                    (s[i], c[i]) = crate::vehicle::fastmath::sin_cos(a[i]);
+                    (a0[i], s0[i], c0[i]) = (a[i], s[i], c[i]);
+                }
+            }
+            self.0.set([a0, s0, c0]);
+        }
+        [(s[0], c[0]), (s[1], c[1]), (s[2], c[2])]
+    }
+}
+
 /// The model evaluated at `(t, s)` with the controllers' held outputs.
 struct Evaluator<'a> {
     p: &'a Params,
     plan: &'a Plan,
-    steer: SinCosCache,
-    heading: SinCosCache,
-    ref_heading: SinCosCache,
+    /// Of the road-wheel steer, the heading and the reference car's heading.
+    trig: SinCosCache3,
     /// Of an open-loop sine's phase.
     phase: SinCosCache,
 }
@@ -213,10 +278,8 @@ impl Evaluator<'_> {
         out: &mut Eval,
     ) -> (State, Inputs) {
         let (u, dint, steer_rate) = self.inputs(t, s, held);
-        let trig = Trig {
-            steer: self.steer.sin_cos(u.steer_rad),
-            heading: self.heading.sin_cos(s.psi),
-        };
+        let [steer, heading, ref_heading] = self.trig.sin_cos([u.steer_rad, s.psi, s.ref_psi]);
+        let trig = Trig { steer, heading };
         let mut ds = match self.p.options.model {
             ModelKind::SingleTrack => {
                 let (ds, e) = single_track::derivative_with(self.p, s, &u, &trig);
@@ -229,7 +292,6 @@ impl Evaluator<'_> {
         };
         ds.speed_int = dint;
         ds.steer_d = steer_rate;
-        let ref_heading = self.ref_heading.sin_cos(s.ref_psi);
         reference::derivative(self.p, s, u.steer_rad, ref_heading, &mut ds);
         (ds, u)
     }
@@ -309,20 +371,56 @@ const CNAB2_MAX_H_TYRE: f64 = 8.0;
 /// steering wheel is frozen (an input that jumps would otherwise be
 /// extrapolated across), and where the wheel modes are too fast for the
 /// step.
+///
+/// On an x86-64 CPU with AVX2 the loop runs in a copy compiled for it
+/// ([`run_plan_avx2`]): the model's four-wheel lanes then fit one vector
+/// register instead of two. The arithmetic is the same IEEE operations in
+/// the same order (no fused multiply-adds: Rust never contracts `a * b +
+/// c`), so both copies give the same bits; only the instruction count
+/// differs (a fifth fewer per step).
 pub fn run_plan(p: &Params, plan: &Plan) -> Run {
+    run_plan_dispatch::<false>(p, plan)
+}
+
+/// [`run_plan`] recording the [`Detail`] of every sample as well (the
+/// same run: the same steps, samples and metrics).
+pub fn run_plan_detailed(p: &Params, plan: &Plan) -> Run {
+    run_plan_dispatch::<true>(p, plan)
+}
+
+fn run_plan_dispatch<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above), the one
+        // requirement of calling a `target_feature(enable = "avx2")` function.
+        return unsafe { run_plan_avx2::<DETAIL>(p, plan) };
+    }
+    run_plan_body::<DETAIL>(p, plan)
+}
+
+/// [`run_plan_body`] compiled with AVX2; the hot callees are
+/// `inline(always)` so that they are compiled into it with the feature.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_plan_avx2<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
+    run_plan_body::<DETAIL>(p, plan)
+}
+
+/// The time loop itself (see [`run_plan`]).
+#[inline(always)]
+fn run_plan_body<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
     let h = p.options.step_s;
     let ev = Evaluator {
         p,
         plan,
-        steer: SinCosCache::default(),
-        heading: SinCosCache::default(),
-        ref_heading: SinCosCache::default(),
+        trig: SinCosCache3::default(),
         phase: SinCosCache::default(),
     };
     let mut ctrl = Controller::new(p, plan.control);
     let mut s = initial_state(p, plan);
     let n = (plan.duration_s / h).round().max(1.0) as usize;
     let mut samples = Vec::with_capacity(n + 1);
+    let mut detail = Vec::with_capacity(if DETAIL { n + 1 } else { 0 });
     let mut next_ctrl = 0.0;
     let mut outcome = Outcome::Completed;
     let mut substepped = 0;
@@ -350,6 +448,9 @@ pub fn run_plan(p: &Params, plan: &Plan) -> Run {
             history = None;
         }
         samples.push(sample(p, plan, t, &s, &e, &u, ctrl.held.esp_braking));
+        if DETAIL {
+            detail.push(sample_detail(p, plan, &s, &e, &u));
+        }
         if let Some(o) = stop(p, plan, &s, samples.last().expect("pushed")) {
             outcome = o;
             break;
@@ -391,6 +492,7 @@ pub fn run_plan(p: &Params, plan: &Plan) -> Run {
     Run {
         plan: plan.clone(),
         samples,
+        detail,
         outcome,
         metrics,
         step_s: h,
@@ -441,6 +543,7 @@ fn stop(p: &Params, plan: &Plan, s: &State, last: &Sample) -> Option<Outcome> {
     None
 }
 
+#[inline(always)]
 fn sample(
     p: &Params,
     plan: &Plan,
@@ -465,6 +568,16 @@ fn sample(
         ax_mps2: e.ax_mps2,
         ay_mps2: e.ay_mps2,
         alpha_axle_rad: e.alpha_axle_rad,
+        path_deviation_m: at.deviation_m,
+        ref_x_m: s.ref_x,
+        ref_y_m: s.ref_y,
+        tyre_power_w: e.tyre_power_w,
+        esp_active,
+    }
+}
+
+fn sample_detail(p: &Params, plan: &Plan, s: &State, e: &Eval, u: &Inputs) -> Detail {
+    Detail {
         alpha_rad: e.alpha_rad,
         kappa: e.kappa,
         fz_n: e.fz_n,
@@ -473,21 +586,91 @@ fn sample(
         brake_nm: e.brake_nm,
         drive_n: u.drive_n,
         drive_front_share: u.drive_front_share,
-        path_s_m: at.s_m,
-        path_deviation_m: at.deviation_m,
-        ref_x_m: s.ref_x,
-        ref_y_m: s.ref_y,
-        tyre_power_w: e.tyre_power_w,
+        path_s_m: plan.path.locate(s.x, s.y, s.psi).s_m,
         resistance_power_w: e.resistance_power_w,
         energy_j: kinetic_energy(p, s),
         roll_deg: e.roll_deg,
-        esp_active,
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The AVX2 copy of the loop and the portable one give the same bits.
+    #[test]
+    fn the_vector_copy_of_the_loop_gives_the_portable_results() {
+        use super::super::{Control, Kind, ModelOptions};
+        #[cfg(target_arch = "x86_64")]
+        let vector = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let vector = false;
+        if !vector {
+            eprintln!(
+                "no AVX2 here: both copies are the portable one (only lean = detailed is checked)"
+            );
+        }
+        let car = crate::car::CarSpec::default_car().build().unwrap();
+        let p = Params::new(&car, ModelOptions::default());
+        for (kind, control) in [
+            (Kind::Sine, Control::None),
+            (Kind::DoubleLaneChange, Control::Esp),
+            (Kind::BrakeInTurn, Control::None),
+        ] {
+            let mut m = Manoeuvre::new(kind, 100.0 / 3.6);
+            m.control = control;
+            m.duration_s = Some(3.0);
+            let plan = Plan::new(&p, &m).unwrap();
+            let (a, b) = (
+                run_plan_detailed(&p, &plan),
+                run_plan_body::<true>(&p, &plan),
+            );
+            assert!(a.samples.len() > 1000, "{kind:?}");
+            assert_eq!(a.samples.len(), b.samples.len(), "{kind:?}");
+            for (x, y) in a.samples.iter().zip(&b.samples) {
+                assert_eq!(format!("{x:?}"), format!("{y:?}"), "{kind:?}");
+            }
+            assert_eq!(a.detail.len(), a.samples.len());
+            for (x, y) in a.detail.iter().zip(&b.detail) {
+                // Bitwise (NaN slip ratios compare by their bits).
+                assert_eq!(format!("{x:?}"), format!("{y:?}"), "{kind:?}");
+            }
+            // The lean run is the same run.
+            let lean = run_plan(&p, &plan);
+            assert!(lean.detail.is_empty());
+            assert_eq!(format!("{:?}", lean.samples), format!("{:?}", a.samples));
+            assert_eq!(
+                format!("{:?}", a.metrics),
+                format!("{:?}", b.metrics),
+                "{kind:?}"
+            );
+        }
+    }
+
+    /// The three-lane cache gives three scalar caches' results to the bit,
+    /// through small steps, jumps and NaN.
+    #[test]
+    fn the_three_lane_cache_is_three_caches() {
+        let lanes = SinCosCache3::default();
+        let single = [(); 3].map(|_| SinCosCache::default());
+        let mut a = [0.0f64, 1.0, -2.0];
+        for k in 0..20_000 {
+            let kf = k as f64;
+            a[0] += 0.004 * (0.01 * kf).sin();
+            a[1] += if k % 997 == 0 { 0.5 } else { 0.0031 };
+            a[2] = -2.0 + 0.3 * (0.002 * kf).sin() + if k % 1500 < 3 { 0.02 } else { 0.0 };
+            let x = if k == 5000 { [f64::NAN, a[1], a[2]] } else { a };
+            let got = lanes.sin_cos(x);
+            for i in 0..3 {
+                let want = single[i].sin_cos(x[i]);
+                assert_eq!(
+                    (got[i].0.to_bits(), got[i].1.to_bits()),
+                    (want.0.to_bits(), want.1.to_bits()),
+                    "lane {i} at step {k}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn the_sin_cos_cache_agrees_with_sin_cos() {

@@ -13,6 +13,15 @@ pub struct TyreForce {
     pub fx_max: f64,
 }
 
+/// The forces of four tyres lane by lane (FL, FR, RL, RR) [N]: what
+/// [`FourTyres::forces`] gives, each field one vector of four.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FourForces {
+    pub fx: [f64; 4],
+    pub fy: [f64; 4],
+    pub fx_max: [f64; 4],
+}
+
 /// The normalised pure-slip curve of a Magic Formula,
 /// `g(s) = F(s x_pk)/D = sin(C atan(u - E (u - atan u)))` with
 /// `u = s (B x)_pk`: it depends on the shape `C` and curvature `E` only
@@ -77,14 +86,47 @@ impl UnitCurve {
     /// read at the same slip).
     #[inline]
     pub fn at_z(&self, z: f64) -> f64 {
-        let x = z * UNIT_CURVE_N as f64;
-        // Through u32: one conversion instruction each way (usize's take
-        // several on x86-64 without AVX-512); `z` is in [0, 1].
-        let i = (x as u32).min(UNIT_CURVE_N as u32 - 1);
-        let t = x - f64::from(i);
-        let i = i as usize;
+        let (i, t) = interval(z);
         let [a, b, c, d] = self.coef[i];
         ((a * t + b) * t + c) * t + d
+    }
+}
+
+/// The interval of `z` in `[0, 1]` and the position `t` in it.
+#[inline(always)]
+fn interval(z: f64) -> (usize, f64) {
+    let x = z * UNIT_CURVE_N as f64;
+    // Through u32: one conversion instruction each way (usize's take
+    // several on x86-64 without AVX-512); `z` is in [0, 1].
+    let i = (x as u32).min(UNIT_CURVE_N as u32 - 1);
+    (i as usize, x - f64::from(i))
+}
+
+/// An axle's longitudinal and lateral [`UnitCurve`]s interleaved, each
+/// interval's eight coefficients in one 64-byte line: both curves are
+/// read at the same `z`, so one interval look-up and one cache line serve
+/// the two reads (the same coefficients and arithmetic as two `at_z`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurvePair {
+    coef: Box<[[f64; 8]; UNIT_CURVE_N]>,
+}
+
+impl CurvePair {
+    pub fn new(long: &UnitCurve, lat: &UnitCurve) -> CurvePair {
+        let mut coef = Box::new([[0.0; 8]; UNIT_CURVE_N]);
+        for (i, c) in coef.iter_mut().enumerate() {
+            c[..4].copy_from_slice(&long.coef[i]);
+            c[4..].copy_from_slice(&lat.coef[i]);
+        }
+        CurvePair { coef }
+    }
+
+    /// `(long.at_z(z), lat.at_z(z))`.
+    #[inline(always)]
+    pub fn at_z(&self, z: f64) -> (f64, f64) {
+        let (i, t) = interval(z);
+        let [a, b, c, d, e, f, g, h] = self.coef[i];
+        (((a * t + b) * t + c) * t + d, ((e * t + f) * t + g) * t + h)
     }
 }
 
@@ -196,6 +238,8 @@ pub struct FourTyres {
     /// Every tyre has the plain ellipse (`n = 2`), the fast path.
     circle: bool,
     axles: [TyreCurves; 2],
+    /// Each axle's two curves interleaved (the fast path's reads).
+    pairs: [CurvePair; 2],
 }
 
 /// `max` without NaN handling (one instruction; the inputs are finite).
@@ -224,6 +268,7 @@ impl FourTyres {
             k_long: lane(&|c| c.k_long),
             k_lat: lane(&|c| c.k_lat),
             circle: front.ellipse_n == 2.0 && rear.ellipse_n == 2.0,
+            pairs: [0, 1].map(|a| CurvePair::new(&axles[a].long, &axles[a].lat)),
             axles,
         }
     }
@@ -236,20 +281,21 @@ impl FourTyres {
     /// [`combined_mf`] for the four tyres, and their slip stiffnesses
     /// `C_x(max(F_z, 1 N))` (the wheel-spin rates need them; the forces
     /// compute them anyway).
-    #[inline]
+    #[inline(always)]
     pub fn forces(
         &self,
         kappa: [f64; 4],
         alpha: [f64; 4],
         fz: [f64; 4],
         camber_deg: [f64; 4],
-    ) -> ([TyreForce; 4], [f64; 4]) {
+    ) -> (FourForces, [f64; 4]) {
         if !self.circle {
-            let mut out = [TyreForce::default(); 4];
+            let mut out = FourForces::default();
             let mut stiffness = [0.0; 4];
-            for (i, o) in out.iter_mut().enumerate() {
+            for i in 0..4 {
                 let c = &self.axles[i / 2];
-                *o = combined_mf(c, kappa[i], alpha[i], fz[i], camber_deg[i]);
+                let f = combined_mf(c, kappa[i], alpha[i], fz[i], camber_deg[i]);
+                (out.fx[i], out.fy[i], out.fx_max[i]) = (f.fx, f.fy, f.fx_max);
                 stiffness[i] = c.tyre.slip_stiffness(fz[i].max(1.0));
             }
             return (out, stiffness);
@@ -297,23 +343,19 @@ impl FourTyres {
             inv_s[i] = (1.0 + si) * q;
             z[i] = si * si * q;
         }
-        let mut out = [TyreForce::default(); 4];
-        for (i, o) in out.iter_mut().enumerate() {
-            let c = &self.axles[i / 2];
-            *o = if fz[i] <= 0.0 {
-                TyreForce::default()
+        let mut out = FourForces::default();
+        for i in 0..4 {
+            (out.fx[i], out.fy[i], out.fx_max[i]) = if fz[i] <= 0.0 {
+                (0.0, 0.0, 0.0)
             } else if s[i] < 1e-12 {
-                TyreForce {
-                    fx: cx[i] * kappa[i],
-                    fy: cy[i] * alpha[i],
-                    fx_max: fx_max[i],
-                }
+                (cx[i] * kappa[i], cy[i] * alpha[i], fx_max[i])
             } else {
-                TyreForce {
-                    fx: dx[i] * sx[i] * inv_s[i] * c.long.at_z(z[i]),
-                    fy: dy[i] * sy[i] * inv_s[i] * c.lat.at_z(z[i]),
-                    fx_max: fx_max[i],
-                }
+                let (gx, gy) = self.pairs[i / 2].at_z(z[i]);
+                (
+                    dx[i] * sx[i] * inv_s[i] * gx,
+                    dy[i] * sy[i] * inv_s[i] * gy,
+                    fx_max[i],
+                )
             };
         }
         (out, cx)
@@ -394,6 +436,18 @@ mod tests {
     }
 
     #[test]
+    fn a_curve_pair_reads_its_two_curves() {
+        let c = tyre();
+        let pair = CurvePair::new(&c.long, &c.lat);
+        for k in 0..=20_000 {
+            let z = k as f64 / 20_000.0 + if k % 7 == 0 { 1e-9 } else { 0.0 };
+            let (x, y) = pair.at_z(z.min(1.0));
+            assert_eq!(x.to_bits(), c.long.at_z(z.min(1.0)).to_bits(), "{z}");
+            assert_eq!(y.to_bits(), c.lat.at_z(z.min(1.0)).to_bits(), "{z}");
+        }
+    }
+
+    #[test]
     fn pure_slip_gives_the_pure_curves() {
         let c = tyre();
         let t = &c.tyre;
@@ -439,13 +493,13 @@ mod tests {
                 let want = combined_mf(if i < 2 { &cf } else { &cr }, k[i], a[i], z[i], c[i]);
                 let tol = 1e-9 * (want.fx_max.abs() + 1.0);
                 assert!(
-                    (got[i].fx - want.fx).abs() < tol,
+                    (got.fx[i] - want.fx).abs() < tol,
                     "{i}: {got:?} vs {want:?}"
                 );
-                assert!((got[i].fy - want.fy).abs() < 1e-9 * (want.fy.abs() + 1e3));
-                assert!((got[i].fx_max - want.fx_max).abs() < tol);
+                assert!((got.fy[i] - want.fy).abs() < 1e-9 * (want.fy.abs() + 1e3));
+                assert!((got.fx_max[i] - want.fx_max).abs() < tol);
                 let t = if i < 2 { &f } else { &r };
-                assert!((got[i].fx_max - t.fx_max(z[i], c[i])).abs() < tol);
+                assert!((got.fx_max[i] - t.fx_max(z[i], c[i])).abs() < tol);
                 assert_eq!(stiffness[i], t.slip_stiffness(z[i].max(1.0)));
             }
         }
