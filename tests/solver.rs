@@ -272,3 +272,42 @@ fn the_5_m_autocross_is_no_further_from_the_fine_step_lap() {
         );
     }
 }
+
+/// Every station's reported state is one its tyres can give: where the
+/// braking limit at a station is weaker than at the next one (a station at
+/// its cornering limit before a tighter bend, or braking while a bend
+/// opens), the backward pass lowers the station's speed so that its own
+/// limit reaches the next station's (`own_braking_limit`), instead of
+/// reporting the secant braking beside a full lateral load (utilisation up
+/// to 1.30 on the GT3's autocross and 1.21 on the Formula Student car's
+/// before). Tolerance 2 %: the first station of a steady corner entered at
+/// its coasting limit reports the step's mean acceleration, a little above
+/// coasting (1.001-1.017 on the shipped cars at 5 m).
+#[test]
+fn no_station_asks_more_than_its_tyres_give() {
+    let track = apex::track::embedded("autocross").unwrap();
+    for (name, _) in EMBEDDED_CARS {
+        let car = CarSpec::embedded(name).unwrap().build().unwrap();
+        let lap = simulate(&car, &track, &SimOptions::default()).unwrap();
+        let (i, u) = lap
+            .samples
+            .iter()
+            .map(|s| s.util_front.max(s.util_rear))
+            .enumerate()
+            .fold((0, 0.0), |m, (i, u)| if u > m.1 { (i, u) } else { m });
+        let s = &lap.samples[i];
+        println!(
+            "{name}: highest utilisation {u:.4} at {:.0} m ({:?})",
+            s.s_m, s.limit
+        );
+        assert!(
+            u <= 1.02,
+            "{name}: utilisation {u:.4} at {:.0} m, {:.2} m/s, ax {:.2} ay {:.2} m/s^2 ({:?})",
+            s.s_m,
+            s.v_mps,
+            s.ax_mps2,
+            s.ay_mps2,
+            s.limit
+        );
+    }
+}

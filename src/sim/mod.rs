@@ -680,8 +680,15 @@ impl Simulator {
                 p.from_back[i] = false;
                 return p.vf[i];
             }
-            let (a1, lim) = src.decel(w[j], &c.conds[j], h);
-            p.decel[j] = (w[j], a1, lim);
+            // The braking limit at `j`'s speed: found by the step that set
+            // `w[j]` (the own-limit check below) or searched now.
+            let a1 = if p.decel[j].0 == w[j] {
+                p.decel[j].1
+            } else {
+                let (a, l) = src.decel(w[j], &c.conds[j], h);
+                p.decel[j] = (w[j], a, l);
+                a
+            };
             let mut f = |v: f64, cond: &Conditions| src.decel(v, cond, h).0;
             let v = Self::step(
                 w[j],
@@ -694,7 +701,12 @@ impl Simulator {
                 &mut f,
             );
             p.from_back[i] = v <= p.vf[i];
-            v.min(p.vf[i])
+            let v = v.min(p.vf[i]);
+            let v = Self::own_braking_limit(v, w[j], i, c, src, p, h);
+            if v < p.vf[i] {
+                p.from_back[i] = true;
+            }
+            v
         };
         if c.tr.closed {
             let start = (0..n)
@@ -715,6 +727,65 @@ impl Simulator {
             }
         }
         w
+    }
+
+    /// Station `i`'s speed `v` (braking to `v_j` at the next station)
+    /// lowered where the station itself could not brake that hard. The
+    /// lap's acceleration at `i` is the secant `(v_j^2 - v^2) / (2 ds)` to the
+    /// next station (what the channels report there), while the step that
+    /// found `v` averaged the limits at both ends (Heun's) or kept the
+    /// forward speed, so where the braking limit at `i` is weaker than at
+    /// `j` it can ask `i` for more than its tyres give: a station at its
+    /// cornering limit before a tighter one (no braking left beside the
+    /// lateral load, but the secant brakes), or braking while the bend
+    /// opens. There the speed is the highest one from which `i`'s own limit
+    /// reaches `v_j`: the root of `u - u_j + 2 ds a_min,i(sqrt u) = 0`
+    /// (`u = v^2`) by [`edge_search`](crate::vehicle::limits::edge_search),
+    /// an explicit (first-order) step from `i`'s side, taken only where the
+    /// second-order one is infeasible. Leaves `i`'s braking limit at the
+    /// returned speed in `p.decel[i]` for the next step back.
+    fn own_braking_limit(
+        v: f64,
+        v_j: f64,
+        i: usize,
+        c: &Course,
+        src: &dyn LimitSource,
+        p: &mut PassState,
+        h: &mut Hints,
+    ) -> f64 {
+        let ds = c.ds[i];
+        let cond = &c.conds[i];
+        if ds <= 0.0 || v <= v_j {
+            return v;
+        }
+        let u_j = v_j * v_j;
+        // Feasibility margin [m^2/s^2]: >= 0 where the secant braking is
+        // one the station's own limit allows.
+        let decel = |x: f64, p: &mut PassState, h: &mut Hints| {
+            let (a, l) = src.decel(x, cond, h);
+            p.decel[i] = (x, a, l);
+            a
+        };
+        let margin = |x: f64, a: f64| u_j - x * x - 2.0 * ds * a;
+        let a_v = decel(v, p, h);
+        let m_v = margin(v, a_v);
+        // A millionth of the step's speed change of slack: rounding.
+        if m_v >= -1e-6 * (v * v - u_j) {
+            return v;
+        }
+        let m_0 = margin(0.0, decel(0.0, p, h));
+        if m_0 < 0.0 {
+            // Not even from rest: the limit cannot be met (no grip); keep
+            // the step's speed.
+            decel(v, p, h);
+            return v;
+        }
+        let (good, _) = crate::vehicle::limits::edge_search(0.0, m_0, v, m_v, 1e-9 * v, |x| {
+            let a = src.decel(x, cond, h).0;
+            margin(x, a)
+        });
+        decel(good, p, h);
+        good
     }
 
     fn solve(
