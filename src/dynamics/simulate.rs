@@ -268,9 +268,10 @@ impl Evaluator<'_> {
         (u, dint, steer_rate)
     }
 
-    /// The derivative at `(t, s)`, with the outputs and inputs when `OUTPUTS`.
+    /// The derivative at `(t, s)`, with the outputs and inputs when
+    /// `OUTPUTS` (all of them with `FULL`, see [`two_track::derivative_with`]).
     #[inline(always)]
-    fn eval<const OUTPUTS: bool>(
+    fn eval<const OUTPUTS: bool, const FULL: bool>(
         &self,
         t: f64,
         s: &State,
@@ -288,7 +289,9 @@ impl Evaluator<'_> {
                 }
                 ds
             }
-            ModelKind::TwoTrack => two_track::derivative_with::<OUTPUTS>(self.p, s, &u, &trig, out),
+            ModelKind::TwoTrack => {
+                two_track::derivative_with::<OUTPUTS, FULL>(self.p, s, &u, &trig, out)
+            }
         };
         ds.speed_int = dint;
         ds.steer_d = steer_rate;
@@ -300,7 +303,7 @@ impl Evaluator<'_> {
     #[inline]
     fn deriv(&self, t: f64, s: &State, held: &Held) -> State {
         let mut unused = Eval::default();
-        self.eval::<false>(t, s, held, &mut unused).0
+        self.eval::<false, false>(t, s, held, &mut unused).0
     }
 }
 /// The initial state of `plan`: straight ahead or in the linear steady
@@ -388,27 +391,39 @@ pub fn run_plan_detailed(p: &Params, plan: &Plan) -> Run {
     run_plan_dispatch::<true>(p, plan)
 }
 
+/// A run without controllers or detail reads only the lean outputs of
+/// each evaluation (`FULL = false`): the loop is compiled for that case
+/// apart, with the controllers' branch and the other outputs left out.
 fn run_plan_dispatch<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
+    if !DETAIL && plan.control == super::Control::None {
+        run_plan_vector::<false, false>(p, plan)
+    } else {
+        run_plan_vector::<DETAIL, true>(p, plan)
+    }
+}
+
+fn run_plan_vector<const DETAIL: bool, const FULL: bool>(p: &Params, plan: &Plan) -> Run {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2 (checked just above), the one
         // requirement of calling a `target_feature(enable = "avx2")` function.
-        return unsafe { run_plan_avx2::<DETAIL>(p, plan) };
+        return unsafe { run_plan_avx2::<DETAIL, FULL>(p, plan) };
     }
-    run_plan_body::<DETAIL>(p, plan)
+    run_plan_body::<DETAIL, FULL>(p, plan)
 }
 
 /// [`run_plan_body`] compiled with AVX2; the hot callees are
 /// `inline(always)` so that they are compiled into it with the feature.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn run_plan_avx2<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
-    run_plan_body::<DETAIL>(p, plan)
+fn run_plan_avx2<const DETAIL: bool, const FULL: bool>(p: &Params, plan: &Plan) -> Run {
+    run_plan_body::<DETAIL, FULL>(p, plan)
 }
 
-/// The time loop itself (see [`run_plan`]).
+/// The time loop itself (see [`run_plan`]); `FULL` is false only for a
+/// run without controllers or detail (see [`run_plan_dispatch`]).
 #[inline(always)]
-fn run_plan_body<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
+fn run_plan_body<const DETAIL: bool, const FULL: bool>(p: &Params, plan: &Plan) -> Run {
     let h = p.options.step_s;
     let ev = Evaluator {
         p,
@@ -432,13 +447,13 @@ fn run_plan_body<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
     let mut e = Eval::default();
     for k in 0..=n {
         let t = k as f64 * h;
-        let (mut k1, mut u) = ev.eval::<true>(t, &s, &ctrl.held, &mut e);
-        if plan.control != super::Control::None && t >= next_ctrl - 1e-9 {
+        let (mut k1, mut u) = ev.eval::<true, FULL>(t, &s, &ctrl.held, &mut e);
+        if FULL && plan.control != super::Control::None && t >= next_ctrl - 1e-9 {
             let before = ctrl.held;
             ctrl.update(p, &s, &e);
             next_ctrl += CONTROL_PERIOD_S;
             if ctrl.held != before {
-                (k1, u) = ev.eval::<true>(t, &s, &ctrl.held, &mut e);
+                (k1, u) = ev.eval::<true, FULL>(t, &s, &ctrl.held, &mut e);
                 history = None;
             }
         }
@@ -623,7 +638,7 @@ mod tests {
             let plan = Plan::new(&p, &m).unwrap();
             let (a, b) = (
                 run_plan_detailed(&p, &plan),
-                run_plan_body::<true>(&p, &plan),
+                run_plan_body::<true, true>(&p, &plan),
             );
             assert!(a.samples.len() > 1000, "{kind:?}");
             assert_eq!(a.samples.len(), b.samples.len(), "{kind:?}");

@@ -78,6 +78,40 @@ fn atan_series(x: f64) -> f64 {
     x * acc
 }
 
+/// [`atan_series`] of four values, written lane by lane (each Horner
+/// step over the four lanes before the next) so that it compiles to one
+/// vector polynomial instead of four scalar ones: the same operations in
+/// the same order per lane, so the same bits.
+#[inline(always)]
+fn atan_series4(x: [f64; 4]) -> [f64; 4] {
+    const C: [f64; 9] = [
+        1.0,
+        -1.0 / 3.0,
+        1.0 / 5.0,
+        -1.0 / 7.0,
+        1.0 / 9.0,
+        -1.0 / 11.0,
+        1.0 / 13.0,
+        -1.0 / 15.0,
+        1.0 / 17.0,
+    ];
+    let mut x2 = [0.0; 4];
+    for i in 0..4 {
+        x2[i] = x[i] * x[i];
+    }
+    let mut acc = [C[8]; 4];
+    for c in C[..8].iter().rev() {
+        for i in 0..4 {
+            acc[i] = c + x2[i] * acc[i];
+        }
+    }
+    let mut out = [0.0; 4];
+    for i in 0..4 {
+        out[i] = x[i] * acc[i];
+    }
+    out
+}
+
 /// Road-wheel steer of each wheel [rad]: the steer plus toe (toe-in
 /// turns a left wheel right).
 #[inline]
@@ -103,15 +137,19 @@ fn wheel_steer_sin_cos(p: &Params, steer: (f64, f64)) -> ([f64; 4], [f64; 4]) {
 /// load-lag states).
 pub fn derivative(p: &Params, s: &State, u: &Inputs) -> (State, Eval) {
     let mut out = Eval::default();
-    let ds = derivative_with::<true>(p, s, u, &Trig::of(u.steer_rad, s.psi), &mut out);
+    let ds = derivative_with::<true, true>(p, s, u, &Trig::of(u.steer_rad, s.psi), &mut out);
     (ds, out)
 }
 
 /// [`derivative`] with the steer's and heading's sines given; the outputs
 /// are written to `out` only with `OUTPUTS` (RK4's inner stages need the
-/// derivative alone).
+/// derivative alone), and only those a lean run reads (the accelerations,
+/// axle slip angles, tyre power and slip stiffnesses) unless `FULL` (the
+/// controllers and the per-tyre detail read the rest): the fields left
+/// out are not written at all, so their values need not be kept until
+/// the end of the evaluation.
 #[inline(always)]
-pub fn derivative_with<const OUTPUTS: bool>(
+pub fn derivative_with<const OUTPUTS: bool, const FULL: bool>(
     p: &Params,
     s: &State,
     u: &Inputs,
@@ -124,7 +162,7 @@ pub fn derivative_with<const OUTPUTS: bool>(
     // runs in vector registers), the rare large slip angle fixed after.
     let (sin_d, cos_d) = wheel_steer_sin_cos(p, trig.steer);
     let (mut uw, mut ww, mut inv) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-    let (mut alpha, mut kappa) = ([0.0; 4], [0.0; 4]);
+    let (mut alpha, mut kappa, mut tan_alpha) = ([0.0; 4], [0.0; 4], [0.0; 4]);
     for i in 0..4 {
         let vxi = s.vx - s.r * p.wheel_y_m[i];
         let vyi = s.vy + s.r * p.wheel_x_m[i];
@@ -139,11 +177,15 @@ pub fn derivative_with<const OUTPUTS: bool>(
             } else {
                 SLIP_SPEED_FLOOR_MPS
             };
-        alpha[i] = -atan_series(ww[i] * inv[i]);
+        tan_alpha[i] = ww[i] * inv[i];
         kappa[i] = (s.omega[i] * p.wheel_radius_m[i] - uw[i]) * inv[i];
     }
+    let series = atan_series4(tan_alpha);
     for i in 0..4 {
-        let x = ww[i] * inv[i];
+        alpha[i] = -series[i];
+    }
+    for i in 0..4 {
+        let x = tan_alpha[i];
         if x.abs() > 0.125 {
             alpha[i] = -x.atan();
         }
@@ -203,14 +245,17 @@ pub fn derivative_with<const OUTPUTS: bool>(
     out.ax_mps2 = ax;
     out.ay_mps2 = ay;
     out.alpha_axle_rad = [0.5 * (alpha[0] + alpha[1]), 0.5 * (alpha[2] + alpha[3])];
+    out.slip_stiffness_n = slip_stiffness;
+    out.tyre_power_w = tyre_power;
+    if !FULL {
+        return ds;
+    }
     out.alpha_rad = alpha;
     out.kappa = kappa;
     out.fz_n = loads.fz_n;
     out.fx_n = fx;
     out.fy_n = fy;
     out.fx_max_n = force.fx_max;
-    out.slip_stiffness_n = slip_stiffness;
-    out.tyre_power_w = tyre_power;
     out.resistance_power_w = roll_power - drag * s.vx;
     out.brake_nm = brake;
     out.drive_nm = drive;
@@ -389,6 +434,23 @@ fn lsd_rate(p: &Params, u: &Inputs) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    /// The four-lane series is the scalar one to the bit.
+    #[test]
+    fn the_four_lane_series_is_the_scalar_one() {
+        for i in -5000..=5000 {
+            let x = [0, 1, 2, 3].map(|k| (i * 4 + k) as f64 * 0.125 / 20000.0 + 1e-9 * k as f64);
+            let four = super::atan_series4(x);
+            for k in 0..4 {
+                assert_eq!(
+                    four[k].to_bits(),
+                    super::atan_series(x[k]).to_bits(),
+                    "{}",
+                    x[k]
+                );
+            }
+        }
+    }
+
     #[test]
     fn the_series_atan_agrees_with_the_library() {
         let mut worst: f64 = 0.0;
