@@ -160,10 +160,19 @@ impl SinCosCache {
             let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
             (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
         } else {
-            let (s, c) = crate::vehicle::fastmath::sin_cos(a);
-            self.0.set((a, s, c));
-            (s, c)
+            self.refresh(a)
         }
+    }
+
+    /// Compute and remember `(sin a, cos a)`: out of line (rare), so
+    /// that the rotation above stays small enough to be inlined where it
+    /// is called through a closure.
+    #[cold]
+    #[inline(never)]
+    fn refresh(&self, a: f64) -> (f64, f64) {
+        let (s, c) = crate::vehicle::fastmath::sin_cos(a);
+        self.0.set((a, s, c));
+        (s, c)
     }
 }
 

@@ -55,21 +55,10 @@ pub fn atan(x: f64) -> f64 {
 }
 
 /// The series of [`atan`] alone (exact to rounding for `|x| <= 1/8`): no
-/// branch, so a loop over the four wheels runs it in vector lanes.
+/// branch ([`atan_series4`] runs four at once).
 #[inline(always)]
 fn atan_series(x: f64) -> f64 {
-    // (-1)^n/(2n + 1), n = 0..=8.
-    const C: [f64; 9] = [
-        1.0,
-        -1.0 / 3.0,
-        1.0 / 5.0,
-        -1.0 / 7.0,
-        1.0 / 9.0,
-        -1.0 / 11.0,
-        1.0 / 13.0,
-        -1.0 / 15.0,
-        1.0 / 17.0,
-    ];
+    const C: [f64; 9] = ATAN_C;
     let x2 = x * x;
     let mut acc = C[8];
     for c in C[..8].iter().rev() {
@@ -78,38 +67,52 @@ fn atan_series(x: f64) -> f64 {
     x * acc
 }
 
-/// [`atan_series`] of four values, written lane by lane (each Horner
-/// step over the four lanes before the next) so that it compiles to one
-/// vector polynomial instead of four scalar ones: the same operations in
-/// the same order per lane, so the same bits.
+/// The coefficients of [`atan_series`]: `(-1)^n/(2n + 1)`, `n = 0..=8`.
+const ATAN_C: [f64; 9] = [
+    1.0,
+    -1.0 / 3.0,
+    1.0 / 5.0,
+    -1.0 / 7.0,
+    1.0 / 9.0,
+    -1.0 / 11.0,
+    1.0 / 13.0,
+    -1.0 / 15.0,
+    1.0 / 17.0,
+];
+
+/// [`atan_series`] of four values in two-lane vectors: the compiler
+/// leaves the four polynomials scalar (four chains of 18 operations)
+/// otherwise. The same IEEE operations in the same order per lane (SSE2
+/// multiplies and adds, no fused multiply-add), so the same bits (tested).
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn atan_series4(x: [f64; 4]) -> [f64; 4] {
-    const C: [f64; 9] = [
-        1.0,
-        -1.0 / 3.0,
-        1.0 / 5.0,
-        -1.0 / 7.0,
-        1.0 / 9.0,
-        -1.0 / 11.0,
-        1.0 / 13.0,
-        -1.0 / 15.0,
-        1.0 / 17.0,
-    ];
-    let mut x2 = [0.0; 4];
-    for i in 0..4 {
-        x2[i] = x[i] * x[i];
-    }
-    let mut acc = [C[8]; 4];
-    for c in C[..8].iter().rev() {
-        for i in 0..4 {
-            acc[i] = c + x2[i] * acc[i];
-        }
-    }
+    use std::arch::x86_64::{_mm_add_pd, _mm_loadu_pd, _mm_mul_pd, _mm_set1_pd, _mm_storeu_pd};
     let mut out = [0.0; 4];
-    for i in 0..4 {
-        out[i] = x[i] * acc[i];
+    // SAFETY: SSE2 is part of the x86-64 baseline; the loads and stores
+    // read and write two f64 each within four-element arrays.
+    unsafe {
+        let lo = _mm_loadu_pd(x.as_ptr());
+        let hi = _mm_loadu_pd(x.as_ptr().add(2));
+        let (x2_lo, x2_hi) = (_mm_mul_pd(lo, lo), _mm_mul_pd(hi, hi));
+        let mut acc_lo = _mm_set1_pd(ATAN_C[8]);
+        let mut acc_hi = acc_lo;
+        for &c in ATAN_C[..8].iter().rev() {
+            let c = _mm_set1_pd(c);
+            acc_lo = _mm_add_pd(c, _mm_mul_pd(x2_lo, acc_lo));
+            acc_hi = _mm_add_pd(c, _mm_mul_pd(x2_hi, acc_hi));
+        }
+        _mm_storeu_pd(out.as_mut_ptr(), _mm_mul_pd(lo, acc_lo));
+        _mm_storeu_pd(out.as_mut_ptr().add(2), _mm_mul_pd(hi, acc_hi));
     }
     out
+}
+
+/// [`atan_series`] of four values (elsewhere than on x86-64).
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn atan_series4(x: [f64; 4]) -> [f64; 4] {
+    x.map(atan_series)
 }
 
 /// Road-wheel steer of each wheel [rad]: the steer plus toe (toe-in
