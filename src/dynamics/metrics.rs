@@ -251,20 +251,20 @@ fn common(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
         if i >= ev {
             let e = (s.yaw_rate_rad_s - s.yaw_rate_ref_rad_s).to_degrees();
             err2 += e * e;
-            err_max = err_max.max(e.abs());
-            dev_max = dev_max.max(dev.abs());
-            min_speed = min_speed.min(speed(s));
+            err_max = max_of(err_max, e.abs());
+            dev_max = max_of(dev_max, dev.abs());
+            min_speed = min_of(min_speed, speed(s));
         }
         if jerk.contains(&i) {
             let (a, b) = (&samples[i - lag], &samples[i + lag]);
-            peak_jerk = peak_jerk.max((b.ax_mps2 - a.ax_mps2).abs() / (b.t_s - a.t_s));
+            peak_jerk = max_of(peak_jerk, (b.ax_mps2 - a.ax_mps2).abs() / (b.t_s - a.t_s));
         }
-        ay_max = ay_max.max(s.ay_mps2.abs());
+        ay_max = max_of(ay_max, s.ay_mps2.abs());
         // In radians, converted once: the conversion is a multiplication
         // by a positive constant, whose rounding keeps the order, so the
         // largest converted value is the converted largest one.
-        beta_max = beta_max.max(s.beta_rad.abs());
-        r_max = r_max.max(s.yaw_rate_rad_s.abs());
+        beta_max = max_of(beta_max, s.beta_rad.abs());
+        r_max = max_of(r_max, s.yaw_rate_rad_s.abs());
         tyre_power += s.tyre_power_w;
         esp += usize::from(s.esp_active);
     }
@@ -286,6 +286,22 @@ fn common(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
         esp_active_s: esp as f64 * h,
         ..Default::default()
     }
+}
+
+/// `acc.max(x)` for a running maximum `acc` that is not NaN (it starts
+/// finite or infinite and only ever takes a value of `x` that compared
+/// larger): a NaN `x` fails the comparison and leaves `acc`, as
+/// `f64::max` does, in one comparison instead of its NaN handling. The
+/// values compared here are magnitudes (never -0).
+#[inline(always)]
+fn max_of(acc: f64, x: f64) -> f64 {
+    if x > acc { x } else { acc }
+}
+
+/// `acc.min(x)` likewise (see [`max_of`]).
+#[inline(always)]
+fn min_of(acc: f64, x: f64) -> f64 {
+    if x < acc { x } else { acc }
 }
 
 /// Per-sample deviation: from the plan's path when the driver follows
@@ -332,6 +348,7 @@ impl<'a> Deviations<'a> {
         // Each distance computed once (the walk stops at the first that
         // does not improve; a NaN stops it, as a failed comparison).
         let mut best = d2(near);
+        let from = near;
         while near + 1 < samples.len() {
             let next = d2(near + 1);
             if next <= best {
@@ -341,7 +358,9 @@ impl<'a> Deviations<'a> {
                 break;
             }
         }
-        while near > 0 {
+        // After a step forward the point behind is the previous best,
+        // not nearer: the walk back would stop at once.
+        while near > 0 && near == from {
             let prev = d2(near - 1);
             if prev < best {
                 near -= 1;
