@@ -149,17 +149,34 @@ pub enum Profile {
     },
 }
 
+/// A sine for [`Profile::at_by`]: a trait rather than a closure, so that
+/// the time loop's (`simulate::SinCosCache`) can be marked to inline
+/// into the loop's vector-compiled copy (a closure cannot).
+pub trait Sine {
+    fn sin(&self, x: f64) -> f64;
+}
+
+/// The library's sine.
+struct LibrarySine;
+
+impl Sine for LibrarySine {
+    #[inline]
+    fn sin(&self, x: f64) -> f64 {
+        x.sin()
+    }
+}
+
 impl Profile {
     /// Road-wheel steer at time `t` [rad].
     pub fn at(&self, t: f64) -> f64 {
-        self.at_by(t, f64::sin)
+        self.at_by(t, &LibrarySine)
     }
 
     /// [`Profile::at`] with the sine computed by `sin` (the time loop
     /// passes one that rotates the previous stage's sine, see
     /// `simulate::SinCosCache`: the phase moves little within a step).
     #[inline(always)]
-    pub fn at_by(&self, t: f64, sin: impl Fn(f64) -> f64) -> f64 {
+    pub fn at_by(&self, t: f64, sin: &impl Sine) -> f64 {
         use std::f64::consts::PI;
         match *self {
             Profile::Constant { amplitude } => amplitude,
@@ -180,7 +197,7 @@ impl Profile {
                 if t <= t0 {
                     0.0
                 } else {
-                    amplitude * sin(2.0 * PI * freq * (t - t0))
+                    amplitude * sin.sin(2.0 * PI * freq * (t - t0))
                 }
             }
             Profile::SineDwell {
@@ -194,11 +211,11 @@ impl Profile {
                 if tau <= 0.0 {
                     0.0
                 } else if tau <= three_q {
-                    amplitude * sin(2.0 * PI * freq * tau)
+                    amplitude * sin.sin(2.0 * PI * freq * tau)
                 } else if tau <= three_q + dwell {
                     -amplitude
                 } else if tau <= 1.0 / freq + dwell {
-                    amplitude * sin(2.0 * PI * freq * (tau - dwell))
+                    amplitude * sin.sin(2.0 * PI * freq * (tau - dwell))
                 } else {
                     0.0
                 }

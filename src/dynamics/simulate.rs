@@ -176,6 +176,13 @@ impl SinCosCache {
     }
 }
 
+impl super::manoeuvre::Sine for SinCosCache {
+    #[inline(always)]
+    fn sin(&self, x: f64) -> f64 {
+        self.sin_cos(x).0
+    }
+}
+
 /// Three [`SinCosCache`]s in the lanes of one vector (the fourth lane
 /// idle at angle 0): each lane remembers its own angle and takes the
 /// same branch on its own difference as a cache of its own would, so the
@@ -239,7 +246,7 @@ impl Evaluator<'_> {
     fn inputs(&self, t: f64, s: &State, held: &Held) -> (Inputs, f64, f64) {
         let (p, plan) = (self.p, self.plan);
         let (steer, steer_rate) = match &plan.steer {
-            SteerSource::Open(profile) => (profile.at_by(t, |x| self.phase.sin_cos(x).0), 0.0),
+            SteerSource::Open(profile) => (profile.at_by(t, &self.phase), 0.0),
             SteerSource::Driver {
                 driver,
                 freeze_at_s,
