@@ -440,18 +440,9 @@ impl Lap {
         }
     }
 
-    /// Station-averaged balance `|alpha_f| - |alpha_r|` [deg] over the given
-    /// phases (0 entry, 1 mid, 2 exit) of the given corners (indices into
-    /// `corners`); 0 when they hold no station.
-    pub fn balance_over(&self, corners: &[usize], phases: &[usize]) -> f64 {
-        self.mean_over(corners, phases, Sample::balance_deg)
-    }
-
-    /// As [`Lap::balance_over`] for the normalised balance.
-    pub fn balance_norm_over(&self, corners: &[usize], phases: &[usize]) -> f64 {
-        self.mean_over(corners, phases, Sample::balance_norm_deg)
-    }
-
+    /// Station mean of `f` over the given phases (0 entry, 1 mid, 2 exit)
+    /// of the given corners (indices into `corners`); 0 when they hold no
+    /// station.
     fn mean_over(&self, corners: &[usize], phases: &[usize], f: fn(&Sample) -> f64) -> f64 {
         let mut sum = 0.0;
         let mut n = 0usize;

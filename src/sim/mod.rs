@@ -700,12 +700,11 @@ impl Simulator {
                 self.substeps(c.ds[i]),
                 &mut f,
             );
-            p.from_back[i] = v <= p.vf[i];
-            let v = v.min(p.vf[i]);
-            let v = Self::own_braking_limit(v, w[j], i, c, src, p, h);
-            if v < p.vf[i] {
-                p.from_back[i] = true;
-            }
+            let step_v = v;
+            let v = Self::own_braking_limit(v.min(p.vf[i]), w[j], i, c, src, p, h);
+            // Braking set the speed: the step's own, or the station's limit
+            // lowered it below the forward speed.
+            p.from_back[i] = step_v <= p.vf[i] || v < p.vf[i];
             v
         };
         if c.tr.closed {
@@ -761,30 +760,25 @@ impl Simulator {
         let u_j = v_j * v_j;
         // Feasibility margin [m^2/s^2]: >= 0 where the secant braking is
         // one the station's own limit allows.
-        let decel = |x: f64, p: &mut PassState, h: &mut Hints| {
-            let (a, l) = src.decel(x, cond, h);
-            p.decel[i] = (x, a, l);
-            a
-        };
         let margin = |x: f64, a: f64| u_j - x * x - 2.0 * ds * a;
-        let a_v = decel(v, p, h);
+        let (a_v, l_v) = src.decel(v, cond, h);
+        p.decel[i] = (v, a_v, l_v);
         let m_v = margin(v, a_v);
         // A millionth of the step's speed change of slack: rounding.
         if m_v >= -1e-6 * (v * v - u_j) {
             return v;
         }
-        let m_0 = margin(0.0, decel(0.0, p, h));
+        let m_0 = margin(0.0, src.decel(0.0, cond, h).0);
         if m_0 < 0.0 {
             // Not even from rest: the limit cannot be met (no grip); keep
-            // the step's speed.
-            decel(v, p, h);
+            // the step's speed (and its limit, recorded above).
             return v;
         }
         let (good, _) = crate::vehicle::limits::edge_search(0.0, m_0, v, m_v, 1e-9 * v, |x| {
-            let a = src.decel(x, cond, h).0;
-            margin(x, a)
+            margin(x, src.decel(x, cond, h).0)
         });
-        decel(good, p, h);
+        let (a, l) = src.decel(good, cond, h);
+        p.decel[i] = (good, a, l);
         good
     }
 
