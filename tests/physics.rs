@@ -683,3 +683,56 @@ fn the_active_limit_is_the_more_utilised_axle() {
         );
     }
 }
+
+/// On banked and high- or low-grip roads the envelope mode asks the full
+/// model (the flat-road table scaled by grip and normal load ignores the
+/// tyres' load sensitivity: it was 8.7 % high on 5 deg of banking, 18 %
+/// at grip 1.38), so both modes give the same lap there; on the flat road
+/// of unit grip they differ only by the table's interpolation.
+#[test]
+fn envelope_mode_matches_the_full_model_on_banked_and_grip_arcs() {
+    let arc = |grip: f64, bank: f64| {
+        let text = format!(
+            "name = \"arc\"\nclosed = false\nwidth_m = 12.0\n\
+             [[segment]]\ntype = \"straight\"\nlength_m = 200.0\n\
+             [[segment]]\ntype = \"arc\"\nradius_m = 133.0\nangle_deg = 120.0\n\
+             direction = \"left\"\nbanking_deg = {bank}\ngrip_factor = {grip}\n\
+             [[segment]]\ntype = \"straight\"\nlength_m = 200.0\n"
+        );
+        apex::track::from_text("arc.toml", &text, &apex::track::LoadOptions::default()).unwrap()
+    };
+    let max_ay = |lap: &apex::sim::Lap| {
+        lap.samples
+            .iter()
+            .map(|p| p.ay_mps2.abs())
+            .fold(0.0, f64::max)
+    };
+    for name in ["gt3", "single-seater", "roadster"] {
+        let car = CarSpec::embedded(name).unwrap().build().unwrap();
+        for (grip, bank) in [
+            (1.0, 5.0),
+            (1.0, -5.0),
+            (1.1, 0.0),
+            (1.38, -5.0),
+            (0.7, 3.0),
+        ] {
+            let track = arc(grip, bank);
+            let run = |mode| simulate(&car, &track, &SimOptions { step_m: 5.0, mode }).unwrap();
+            let (e, x) = (run(SolveMode::Envelope), run(SolveMode::Exact));
+            let rel = (e.lap_time_s - x.lap_time_s).abs() / x.lap_time_s;
+            let ay = (max_ay(&e) - max_ay(&x)).abs() / max_ay(&x);
+            // The straights are table stations, the arc full-model ones;
+            // what is left is the table's interpolation on the straights
+            // and at the arc's ends (measured: below 1e-4 of the lap).
+            assert!(
+                rel < 1e-3 && ay < 2e-3,
+                "{name}, grip {grip}, banking {bank} deg: envelope {} s / {:.3} m/s^2, \
+                 full model {} s / {:.3} m/s^2",
+                e.lap_time_s,
+                max_ay(&e),
+                x.lap_time_s,
+                max_ay(&x)
+            );
+        }
+    }
+}

@@ -181,13 +181,37 @@ impl LimitSource for Exact<'_> {
     }
 }
 
+/// The g-g-V table as a limit source. The table is made on a flat, level
+/// road of unit grip; a station whose grip or normal load differs from
+/// that by more than [`TABLE_SCALE_TOL`] asks the full model instead.
+/// Scaling the table's forces in proportion to grip and normal load
+/// ([`Envelope::scale`]) ignores the tyres' load sensitivity and the
+/// extra load transfer a higher lateral acceleration brings: measured on
+/// an arc of R 133 m, the scaled table's lateral limit was 4 % high at
+/// grip 1.1, 8.7 % high with 5 deg of banking, 6 % low with -5 deg
+/// (single-seater), 18 % high at grip 1.38 and -5 deg (hardening round).
 struct Table<'a> {
     model: &'a VehicleModel,
     env: &'a Envelope,
     top: f64,
+    exact: Exact<'a>,
 }
 
+/// Largest departure of a station's grip scale or normal load from the
+/// table's flat road for which the table is used: 1e-3 admits grades up
+/// to about 4.5 % (`cos` 0.999), where the scaling's error is below
+/// 0.05 % of the limit (measured: +0.7 % at a grip of 1.02).
+const TABLE_SCALE_TOL: f64 = 1e-3;
+
 impl Table<'_> {
+    /// Whether the table holds for `cond` (see [`Table`]).
+    #[inline]
+    fn holds(cond: &Conditions) -> bool {
+        cond.banking_rad == 0.0
+            && (cond.grip - 1.0).abs() <= TABLE_SCALE_TOL
+            && (cond.gravity_normal_mps2 / crate::G_MPS2 - 1.0).abs() <= TABLE_SCALE_TOL
+    }
+
     /// Road-plane lateral demand and the grip scale at `v`.
     #[inline]
     fn demand(&self, v: f64, cond: &Conditions) -> (f64, f64) {
@@ -211,7 +235,10 @@ impl Table<'_> {
 }
 
 impl LimitSource for Table<'_> {
-    fn corner_speed(&self, cond: &Conditions, _: Option<f64>, _: &mut Hints) -> (f64, Limit) {
+    fn corner_speed(&self, cond: &Conditions, guess: Option<f64>, h: &mut Hints) -> (f64, Limit) {
+        if !Self::holds(cond) {
+            return self.exact.corner_speed(cond, guess, h);
+        }
         // h(v) = capacity - demand; scan the speed grid for the first sign
         // change, then find the edge inside the cell.
         let h = |v: f64| {
@@ -257,10 +284,16 @@ impl LimitSource for Table<'_> {
     }
 
     fn coast_ok(&self, v: f64, cond: &Conditions, h: &mut Hints) -> bool {
+        if !Self::holds(cond) {
+            return self.exact.coast_ok(v, cond, h);
+        }
         v <= self.corner_speed(cond, None, h).0
     }
 
-    fn accel(&self, v: f64, cond: &Conditions, _: &mut Hints) -> (f64, Limit) {
+    fn accel(&self, v: f64, cond: &Conditions, h: &mut Hints) -> (f64, Limit) {
+        if !Self::holds(cond) {
+            return self.exact.accel(v, cond, h);
+        }
         let (need, scale) = self.demand(v, cond);
         let (a, axle) = self.env.ax_max_tyres(v, need / scale.max(1e-6));
         let (tyre, force, meff) = self.tyre_accel(v, cond, a, scale);
@@ -272,7 +305,10 @@ impl LimitSource for Table<'_> {
         }
     }
 
-    fn decel(&self, v: f64, cond: &Conditions, _: &mut Hints) -> (f64, Limit) {
+    fn decel(&self, v: f64, cond: &Conditions, h: &mut Hints) -> (f64, Limit) {
+        if !Self::holds(cond) {
+            return self.exact.decel(v, cond, h);
+        }
         let (need, scale) = self.demand(v, cond);
         let (a, axle) = self.env.ax_min_tyres(v, need / scale.max(1e-6));
         (self.tyre_accel(v, cond, a, scale).0, braking_limit(axle))
@@ -476,6 +512,10 @@ impl Simulator {
                     model: &self.model,
                     env,
                     top: self.top_speed_mps,
+                    exact: Exact {
+                        model: &self.model,
+                        top: self.top_speed_mps,
+                    },
                 },
                 &mut hints,
                 channels,

@@ -238,14 +238,9 @@ pub fn check_lap(sim: &Simulator, rs: &Track, lap: &Lap, probes: usize) -> Resul
         let cond = Conditions::at(st);
         let (ay_max, _) = sim.model.max_lateral(s.v_mps.max(0.5), &cond);
         // The envelope is the model's own table on a flat road of unit
-        // grip (5 % covers its interpolation). Banking, grade and grip are
-        // applied to it by scaling, which the campaign found up to 18 %
-        // beyond the exact model's limit on banked high-grip arcs (left to
-        // the solver's owner; the suite checks the exact solver there).
-        let scaled = st.banking_rad != 0.0 || st.grip_factor != 1.0 || st.grade != 0.0;
-        if scaled && sim.envelope.is_some() {
-            continue;
-        }
+        // grip (5 % covers its interpolation); on banked, grip-scaled or
+        // steep stations envelope mode asks the full model (the campaign
+        // had found the scaled table up to 18 % beyond the limit there).
         if s.ay_mps2.abs() > ay_max * 1.05 + 0.2 {
             return Err(format!(
                 "sample {i}: lateral {} m/s^2 beyond the tyre limit {ay_max} at {} m/s",
