@@ -32,6 +32,7 @@ pub mod channels;
 pub mod control;
 pub mod course;
 pub mod driver;
+pub mod lanes;
 pub mod manoeuvre;
 pub mod metrics;
 pub mod params;

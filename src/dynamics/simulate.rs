@@ -14,6 +14,9 @@
 //! state stops being finite.
 
 use super::control::{CONTROL_PERIOD_S, Controller, Held};
+#[cfg(target_arch = "x86_64")]
+use super::lanes::Avx2;
+use super::lanes::{Four, Lanes, Portable};
 use super::manoeuvre::{Manoeuvre, Plan, Start, SteerSource};
 use super::metrics::{Metrics, compute};
 use super::params::Params;
@@ -202,18 +205,28 @@ impl SinCosCache3 {
     /// `(sin a_i, cos a_i)` for the three angles.
     #[inline(always)]
     pub fn sin_cos(&self, a: [f64; 3]) -> [(f64, f64); 3] {
+        self.sin_cos_with(Portable, a)
+    }
+
+    /// [`SinCosCache3::sin_cos`] with the rotation in the lanes of `l`
+    /// (the same operations per lane for any backend).
+    #[inline(always)]
+    pub fn sin_cos_with<L: Lanes>(&self, l: L, a: [f64; 3]) -> [(f64, f64); 3] {
         let [a0, s0, c0] = self.0.get();
         let a = [a[0], a[1], a[2], 0.0];
-        let (mut d, mut s, mut c) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-        for i in 0..4 {
-            d[i] = a[i] - a0[i];
-            let d2 = d[i] * d[i];
-            let sd = d[i]
-                * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
-            let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
-            s[i] = s0[i] * cd + c0[i] * sd;
-            c[i] = c0[i] * cd - s0[i] * sd;
-        }
+        let dv = l.load(a) - l.load(a0);
+        let d2 = dv * dv;
+        let one = l.splat(1.0);
+        let k = |x: f64| l.splat(x);
+        let sd = dv
+            * (one - d2 * k(1.0 / 6.0) * (one - d2 * k(1.0 / 20.0) * (one - d2 * k(1.0 / 42.0))));
+        let cd = one - d2 * k(0.5) * (one - d2 * k(1.0 / 12.0) * (one - d2 * k(1.0 / 30.0)));
+        let (sv, cv) = (l.load(s0), l.load(c0));
+        let (mut s, mut c, d) = (
+            (sv * cd + cv * sd).to_array(),
+            (cv * cd - sv * sd).to_array(),
+            dv.to_array(),
+        );
         let near = |x: f64| x.abs() < 0.01;
         if !(near(d[0]) && near(d[1]) && near(d[2])) {
             let (mut a0, mut s0, mut c0) = (a0, s0, c0);
@@ -230,8 +243,10 @@ impl SinCosCache3 {
 }
 
 /// The model evaluated at `(t, s)` with the controllers' held outputs.
-struct Evaluator<'a> {
+struct Evaluator<'a, L: Lanes> {
     p: &'a Params,
+    /// The backend of the two-track model's per-wheel lanes.
+    lanes: L,
     plan: &'a Plan,
     /// Of the road-wheel steer, the heading and the reference car's heading.
     trig: SinCosCache3,
@@ -239,7 +254,7 @@ struct Evaluator<'a> {
     phase: SinCosCache,
 }
 
-impl Evaluator<'_> {
+impl<L: Lanes> Evaluator<'_, L> {
     /// Inputs at `(t, s)`, and the derivatives of the speed integrator and
     /// the driver's steer.
     #[inline(always)]
@@ -295,7 +310,9 @@ impl Evaluator<'_> {
         out: &mut Eval,
     ) -> (State, Inputs) {
         let (u, dint, steer_rate) = self.inputs(t, s, held);
-        let [steer, heading, ref_heading] = self.trig.sin_cos([u.steer_rad, s.psi, s.ref_psi]);
+        let [steer, heading, ref_heading] = self
+            .trig
+            .sin_cos_with(self.lanes, [u.steer_rad, s.psi, s.ref_psi]);
         let trig = Trig { steer, heading };
         let mut ds = match self.p.options.model {
             ModelKind::SingleTrack => {
@@ -305,9 +322,9 @@ impl Evaluator<'_> {
                 }
                 ds
             }
-            ModelKind::TwoTrack => {
-                two_track::derivative_with::<OUTPUTS, FULL>(self.p, s, &u, &trig, out)
-            }
+            ModelKind::TwoTrack => two_track::derivative_with::<OUTPUTS, FULL, L>(
+                self.p, s, &u, &trig, out, self.lanes,
+            ),
         };
         ds.speed_int = dint;
         ds.steer_d = steer_rate;
@@ -420,29 +437,38 @@ fn run_plan_dispatch<const DETAIL: bool>(p: &Params, plan: &Plan) -> Run {
 
 fn run_plan_vector<const DETAIL: bool, const FULL: bool>(p: &Params, plan: &Plan) -> Run {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked just above), the one
+    if let Some(lanes) = Avx2::detect() {
+        // SAFETY: the CPU has AVX2 (`detect` checked it), the one
         // requirement of calling a `target_feature(enable = "avx2")` function.
-        return unsafe { run_plan_avx2::<DETAIL, FULL>(p, plan) };
+        return unsafe { run_plan_avx2::<DETAIL, FULL>(p, plan, lanes) };
     }
-    run_plan_body::<DETAIL, FULL>(p, plan)
+    run_plan_body::<DETAIL, FULL, Portable>(p, plan, Portable)
 }
 
 /// [`run_plan_body`] compiled with AVX2; the hot callees are
 /// `inline(always)` so that they are compiled into it with the feature.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn run_plan_avx2<const DETAIL: bool, const FULL: bool>(p: &Params, plan: &Plan) -> Run {
-    run_plan_body::<DETAIL, FULL>(p, plan)
+fn run_plan_avx2<const DETAIL: bool, const FULL: bool>(
+    p: &Params,
+    plan: &Plan,
+    lanes: Avx2,
+) -> Run {
+    run_plan_body::<DETAIL, FULL, Avx2>(p, plan, lanes)
 }
 
 /// The time loop itself (see [`run_plan`]); `FULL` is false only for a
 /// run without controllers or detail (see [`run_plan_dispatch`]).
 #[inline(always)]
-fn run_plan_body<const DETAIL: bool, const FULL: bool>(p: &Params, plan: &Plan) -> Run {
+fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
+    p: &Params,
+    plan: &Plan,
+    lanes: L,
+) -> Run {
     let h = p.options.step_s;
     let ev = Evaluator {
         p,
+        lanes,
         plan,
         trig: SinCosCache3::default(),
         phase: SinCosCache::default(),
@@ -654,7 +680,7 @@ mod tests {
             let plan = Plan::new(&p, &m).unwrap();
             let (a, b) = (
                 run_plan_detailed(&p, &plan),
-                run_plan_body::<true, true>(&p, &plan),
+                run_plan_body::<true, true, Portable>(&p, &plan, Portable),
             );
             assert!(a.samples.len() > 1000, "{kind:?}");
             assert_eq!(a.samples.len(), b.samples.len(), "{kind:?}");
@@ -679,10 +705,12 @@ mod tests {
     }
 
     /// The three-lane cache gives three scalar caches' results to the bit,
-    /// through small steps, jumps and NaN.
+    /// through small steps, jumps and NaN, in either backend's lanes.
     #[test]
     fn the_three_lane_cache_is_three_caches() {
         let lanes = SinCosCache3::default();
+        #[cfg(target_arch = "x86_64")]
+        let vector = (SinCosCache3::default(), Avx2::detect());
         let single = [(); 3].map(|_| SinCosCache::default());
         let mut a = [0.0f64, 1.0, -2.0];
         for k in 0..20_000 {
@@ -692,6 +720,15 @@ mod tests {
             a[2] = -2.0 + 0.3 * (0.002 * kf).sin() + if k % 1500 < 3 { 0.02 } else { 0.0 };
             let x = if k == 5000 { [f64::NAN, a[1], a[2]] } else { a };
             let got = lanes.sin_cos(x);
+            #[cfg(target_arch = "x86_64")]
+            if let (cache, Some(v)) = &vector {
+                let bits = |r: [(f64, f64); 3]| r.map(|(s, c)| (s.to_bits(), c.to_bits()));
+                assert_eq!(
+                    bits(cache.sin_cos_with(*v, x)),
+                    bits(got),
+                    "AVX2 at step {k}"
+                );
+            }
             for i in 0..3 {
                 let want = single[i].sin_cos(x[i]);
                 assert_eq!(

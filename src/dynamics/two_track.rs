@@ -27,6 +27,7 @@
 //! together). A stopped wheel stays stopped while its brake can hold it
 //! (Coulomb friction, no reverse spin).
 
+use super::lanes::{Four, Lanes, Portable};
 use super::params::Params;
 use super::state::State;
 use super::tyre::FourForces;
@@ -55,7 +56,7 @@ pub fn atan(x: f64) -> f64 {
 }
 
 /// The series of [`atan`] alone (exact to rounding for `|x| <= 1/8`): no
-/// branch ([`atan_series4`] runs four at once).
+/// branch ([`atan_series_lanes`] runs four at once).
 #[inline(always)]
 fn atan_series(x: f64) -> f64 {
     const C: [f64; 9] = ATAN_C;
@@ -79,41 +80,6 @@ const ATAN_C: [f64; 9] = [
     -1.0 / 15.0,
     1.0 / 17.0,
 ];
-
-/// [`atan_series`] of four values in two-lane vectors: the compiler
-/// leaves the four polynomials scalar (four chains of 18 operations)
-/// otherwise. The same IEEE operations in the same order per lane (SSE2
-/// multiplies and adds, no fused multiply-add), so the same bits (tested).
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn atan_series4(x: [f64; 4]) -> [f64; 4] {
-    use std::arch::x86_64::{_mm_add_pd, _mm_loadu_pd, _mm_mul_pd, _mm_set1_pd, _mm_storeu_pd};
-    let mut out = [0.0; 4];
-    // SAFETY: SSE2 is part of the x86-64 baseline; the loads and stores
-    // read and write two f64 each within four-element arrays.
-    unsafe {
-        let lo = _mm_loadu_pd(x.as_ptr());
-        let hi = _mm_loadu_pd(x.as_ptr().add(2));
-        let (x2_lo, x2_hi) = (_mm_mul_pd(lo, lo), _mm_mul_pd(hi, hi));
-        let mut acc_lo = _mm_set1_pd(ATAN_C[8]);
-        let mut acc_hi = acc_lo;
-        for &c in ATAN_C[..8].iter().rev() {
-            let c = _mm_set1_pd(c);
-            acc_lo = _mm_add_pd(c, _mm_mul_pd(x2_lo, acc_lo));
-            acc_hi = _mm_add_pd(c, _mm_mul_pd(x2_hi, acc_hi));
-        }
-        _mm_storeu_pd(out.as_mut_ptr(), _mm_mul_pd(lo, acc_lo));
-        _mm_storeu_pd(out.as_mut_ptr().add(2), _mm_mul_pd(hi, acc_hi));
-    }
-    out
-}
-
-/// [`atan_series`] of four values (elsewhere than on x86-64).
-#[cfg(not(target_arch = "x86_64"))]
-#[inline(always)]
-fn atan_series4(x: [f64; 4]) -> [f64; 4] {
-    x.map(atan_series)
-}
 
 /// Road-wheel steer of each wheel [rad]: the steer plus toe (toe-in
 /// turns a left wheel right).
@@ -140,7 +106,14 @@ fn wheel_steer_sin_cos(p: &Params, steer: (f64, f64)) -> ([f64; 4], [f64; 4]) {
 /// load-lag states).
 pub fn derivative(p: &Params, s: &State, u: &Inputs) -> (State, Eval) {
     let mut out = Eval::default();
-    let ds = derivative_with::<true, true>(p, s, u, &Trig::of(u.steer_rad, s.psi), &mut out);
+    let ds = derivative_with::<true, true, Portable>(
+        p,
+        s,
+        u,
+        &Trig::of(u.steer_rad, s.psi),
+        &mut out,
+        Portable,
+    );
     (ds, out)
 }
 
@@ -150,88 +123,95 @@ pub fn derivative(p: &Params, s: &State, u: &Inputs) -> (State, Eval) {
 /// axle slip angles, tyre power and slip stiffnesses) unless `FULL` (the
 /// controllers and the per-tyre detail read the rest): the fields left
 /// out are not written at all, so their values need not be kept until
-/// the end of the evaluation.
+/// the end of the evaluation. The per-wheel arithmetic runs in the lanes
+/// of `l` (the same operations in the same order for any backend, see
+/// [`super::lanes`]).
 #[inline(always)]
-pub fn derivative_with<const OUTPUTS: bool, const FULL: bool>(
+pub fn derivative_with<const OUTPUTS: bool, const FULL: bool, L: Lanes>(
     p: &Params,
     s: &State,
     u: &Inputs,
     trig: &Trig,
     out: &mut Eval,
+    l: L,
 ) -> State {
     let vm = &p.vm;
     let loads = p.tyre_loads(s);
-    // Lane by lane over the four wheels (straight-line loops the compiler
-    // runs in vector registers), the rare large slip angle fixed after.
+    // Lane by lane over the four wheels, the rare large slip angle fixed after.
     let (sin_d, cos_d) = wheel_steer_sin_cos(p, trig.steer);
-    let (mut uw, mut ww, mut inv) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-    let (mut alpha, mut kappa, mut tan_alpha) = ([0.0; 4], [0.0; 4], [0.0; 4]);
-    for i in 0..4 {
-        let vxi = s.vx - s.r * p.wheel_y_m[i];
-        let vyi = s.vy + s.r * p.wheel_x_m[i];
-        uw[i] = vxi * cos_d[i] + vyi * sin_d[i];
-        ww[i] = -vxi * sin_d[i] + vyi * cos_d[i];
-        // One division for both slips: the slip angle's denominator is
-        // the slip ratio's above its 1 m/s floor, where the run stops anyway.
-        let den = uw[i].abs();
-        inv[i] = 1.0
-            / if den > SLIP_SPEED_FLOOR_MPS {
-                den
-            } else {
-                SLIP_SPEED_FLOOR_MPS
-            };
-        tan_alpha[i] = ww[i] * inv[i];
-        kappa[i] = (s.omega[i] * p.wheel_radius_m[i] - uw[i]) * inv[i];
-    }
-    let series = atan_series4(tan_alpha);
-    for i in 0..4 {
-        alpha[i] = -series[i];
-    }
-    for i in 0..4 {
-        let x = tan_alpha[i];
-        if x.abs() > 0.125 {
-            alpha[i] = -x.atan();
-        }
-    }
-    let (force, slip_stiffness) = match p.options.tyres {
-        TyreModel::MagicFormula => p.tyres.forces(kappa, alpha, loads.fz_n, loads.camber_deg),
-        TyreModel::Linear => {
-            let mut f = FourForces::default();
-            for i in 0..4 {
-                f.fx[i] = p.c_kappa_tyre[i] * kappa[i];
-                f.fy[i] = p.c_alpha_tyre[i] * alpha[i];
-                f.fx_max[i] = f64::INFINITY;
+    let (sin_d, cos_d) = (l.load(sin_d), l.load(cos_d));
+    let omega = l.load(s.omega);
+    let rad = l.load(p.wheel_radius_m);
+    let (wx, wy) = (l.load(p.wheel_x_m), l.load(p.wheel_y_m));
+    let r = l.splat(s.r);
+    let vxi = l.splat(s.vx) - r * wy;
+    let vyi = l.splat(s.vy) + r * wx;
+    let uw = vxi * cos_d + vyi * sin_d;
+    let ww = -vxi * sin_d + vyi * cos_d;
+    // One division for both slips: the slip angle's denominator is
+    // the slip ratio's above its 1 m/s floor, where the run stops anyway.
+    let inv = l.splat(1.0) / uw.abs().fmax(l.splat(SLIP_SPEED_FLOOR_MPS));
+    let tan_alpha = ww * inv;
+    let kappa = (omega * rad - uw) * inv;
+    let mut alpha = -atan_series_lanes(l, tan_alpha);
+    if tan_alpha.any_abs_gt(0.125) {
+        let (x, mut a) = (tan_alpha.to_array(), alpha.to_array());
+        for i in 0..4 {
+            if x[i].abs() > 0.125 {
+                a[i] = -x[i].atan();
             }
-            (f, p.c_kappa_tyre)
         }
+        alpha = l.load(a);
+    }
+    let ([fx, fy, fx_max], slip_stiffness) = match p.options.tyres {
+        TyreModel::MagicFormula => {
+            p.tyres
+                .forces_with(l, kappa, alpha, loads.fz_n, l.load(loads.camber_deg))
+        }
+        TyreModel::Linear => (
+            [
+                l.load(p.c_kappa_tyre) * kappa,
+                l.load(p.c_alpha_tyre) * alpha,
+                l.splat(f64::INFINITY),
+            ],
+            l.load(p.c_kappa_tyre),
+        ),
     };
     let drive = drive_torques(p, s, u);
     let brake = brake_torques(p, u);
     let mut ds = State::default();
-    let (fx, fy) = (force.fx, force.fy);
-    let (mut fxb, mut fyb, mut mzi, mut power) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-    let mut roll_torque = [0.0; 4];
-    for i in 0..4 {
-        fxb[i] = fx[i] * cos_d[i] - fy[i] * sin_d[i];
-        fyb[i] = fx[i] * sin_d[i] + fy[i] * cos_d[i];
-        mzi[i] = p.wheel_x_m[i] * fyb[i] - p.wheel_y_m[i] * fxb[i];
-        let rad = p.wheel_radius_m[i];
-        power[i] = fx[i] * (uw[i] - s.omega[i] * rad) + fy[i] * ww[i];
-        // Rolling resistance as a torque on the wheel, faded in over the
-        // first 1 m/s of wheel speed so a stopped wheel has none.
-        let fade = (s.omega[i] * rad / SLIP_SPEED_FLOOR_MPS).clamp(0.0, 1.0);
-        roll_torque[i] = vm.rolling_resistance * loads.fz_n[i] * rad * fade;
-    }
+    let fxb = fx * cos_d - fy * sin_d;
+    let fyb = fx * sin_d + fy * cos_d;
+    let mzi = wx * fyb - wy * fxb;
+    let power = fx * (uw - omega * rad) + fy * ww;
+    // Rolling resistance as a torque on the wheel, faded in over the
+    // first 1 m/s of wheel speed so a stopped wheel has none (`clamp`:
+    // below 0 to 0, then above 1 to 1).
+    let fade = l
+        .splat(0.0)
+        .fmax(omega * rad / l.splat(SLIP_SPEED_FLOOR_MPS));
+    let fade = l.splat(1.0).fmin(fade);
+    let roll_torque = l.splat(vm.rolling_resistance) * l.load(loads.fz_n) * rad * fade;
     // The sums in wheel order (as a scalar loop would add them).
-    let (mut fx_sum, mut fy_sum, mut mz) = (0.0, 0.0, 0.0);
-    let (mut tyre_power, mut roll_power) = (0.0, 0.0);
+    let (fxb, fyb, mzi, power) = (
+        fxb.to_array(),
+        fyb.to_array(),
+        mzi.to_array(),
+        power.to_array(),
+    );
+    let (mut fx_sum, mut fy_sum, mut mz, mut tyre_power) = (0.0, 0.0, 0.0, 0.0);
     for i in 0..4 {
         fx_sum += fxb[i];
         fy_sum += fyb[i];
         mz += mzi[i];
         tyre_power += power[i];
-        roll_power -= roll_torque[i] * s.omega[i];
     }
+    let force = FourForces {
+        fx: fx.to_array(),
+        fy: fy.to_array(),
+        fx_max: fx_max.to_array(),
+    };
+    let roll_torque = roll_torque.to_array();
     wheel_accelerations(p, s, &force, &drive, &brake, &roll_torque, &mut ds);
     let drag = vm.drag_n(s.vx) * s.vx.signum();
     let m = vm.mass_kg;
@@ -245,25 +225,41 @@ pub fn derivative_with<const OUTPUTS: bool, const FULL: bool>(
         return ds;
     }
     // Field by field: a struct literal would be built aside and copied.
+    let alpha = alpha.to_array();
     out.ax_mps2 = ax;
     out.ay_mps2 = ay;
     out.alpha_axle_rad = [0.5 * (alpha[0] + alpha[1]), 0.5 * (alpha[2] + alpha[3])];
-    out.slip_stiffness_n = slip_stiffness;
+    out.slip_stiffness_n = slip_stiffness.to_array();
     out.tyre_power_w = tyre_power;
     if !FULL {
         return ds;
     }
+    let mut roll_power = 0.0;
+    for i in 0..4 {
+        roll_power -= roll_torque[i] * s.omega[i];
+    }
     out.alpha_rad = alpha;
-    out.kappa = kappa;
+    out.kappa = kappa.to_array();
     out.fz_n = loads.fz_n;
-    out.fx_n = fx;
-    out.fy_n = fy;
+    out.fx_n = force.fx;
+    out.fy_n = force.fy;
     out.fx_max_n = force.fx_max;
     out.resistance_power_w = roll_power - drag * s.vx;
     out.brake_nm = brake;
     out.drive_nm = drive;
     out.roll_deg = loads.roll_deg;
     ds
+}
+
+/// [`atan_series`] in the lanes of `l` (the same operations per lane).
+#[inline(always)]
+fn atan_series_lanes<L: Lanes>(l: L, x: L::F) -> L::F {
+    let x2 = x * x;
+    let mut acc = l.splat(ATAN_C[8]);
+    for &c in ATAN_C[..8].iter().rev() {
+        acc = l.splat(c) + x2 * acc;
+    }
+    x * acc
 }
 
 /// Drive torque per wheel [N m]: the drive force times the radius, split
@@ -437,19 +433,26 @@ fn lsd_rate(p: &Params, u: &Inputs) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    /// The four-lane series is the scalar one to the bit.
+    /// The four-lane series is the scalar one to the bit (both backends).
     #[test]
     fn the_four_lane_series_is_the_scalar_one() {
+        use super::super::lanes::{Four, Lanes, Portable};
         for i in -5000..=5000 {
             let x = [0, 1, 2, 3].map(|k| (i * 4 + k) as f64 * 0.125 / 20000.0 + 1e-9 * k as f64);
-            let four = super::atan_series4(x);
-            for k in 0..4 {
-                assert_eq!(
-                    four[k].to_bits(),
-                    super::atan_series(x[k]).to_bits(),
-                    "{}",
-                    x[k]
-                );
+            let mut fours = vec![super::atan_series_lanes(Portable, Portable.load(x)).to_array()];
+            #[cfg(target_arch = "x86_64")]
+            if let Some(v) = super::super::lanes::Avx2::detect() {
+                fours.push(super::atan_series_lanes(v, v.load(x)).to_array());
+            }
+            for four in fours {
+                for k in 0..4 {
+                    assert_eq!(
+                        four[k].to_bits(),
+                        super::atan_series(x[k]).to_bits(),
+                        "{}",
+                        x[k]
+                    );
+                }
             }
         }
     }

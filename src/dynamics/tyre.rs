@@ -2,6 +2,7 @@
 //! ([`crate::car::tyre::Tyre`]: load-sensitive friction, `C(F_z)`, the
 //! Magic Formula and the friction ellipse).
 
+use super::lanes::{Four, Lanes, Portable};
 use crate::car::Tyre;
 use crate::car::tyre::{magic_formula, magic_formula_peak_slip};
 
@@ -233,6 +234,12 @@ pub struct FourTyres {
     camber_sens_x: [f64; 4],
     c_alpha: [[f64; 4]; 2],
     c_kappa: [[f64; 4]; 2],
+    /// The floors `0.1 mu` and `0.01 C_1` (the same products the law
+    /// would form, once).
+    mu_x_floor: [f64; 4],
+    mu_y_floor: [f64; 4],
+    c_alpha_floor: [f64; 4],
+    c_kappa_floor: [f64; 4],
     k_long: [f64; 4],
     k_lat: [f64; 4],
     /// Every tyre has the plain ellipse (`n = 2`), the fast path.
@@ -240,12 +247,6 @@ pub struct FourTyres {
     axles: [TyreCurves; 2],
     /// Each axle's two curves interleaved (the fast path's reads).
     pairs: [CurvePair; 2],
-}
-
-/// `max` without NaN handling (one instruction; the inputs are finite).
-#[inline(always)]
-fn fmax(a: f64, b: f64) -> f64 {
-    if a > b { a } else { b }
 }
 
 impl FourTyres {
@@ -265,6 +266,10 @@ impl FourTyres {
             camber_sens_x: lane(&|c| c.tyre.camber_sens_x),
             c_alpha: [lane(&|c| c.tyre.c_alpha[0]), lane(&|c| c.tyre.c_alpha[1])],
             c_kappa: [lane(&|c| c.tyre.c_kappa[0]), lane(&|c| c.tyre.c_kappa[1])],
+            mu_x_floor: lane(&|c| 0.1 * c.tyre.mu_x),
+            mu_y_floor: lane(&|c| 0.1 * c.tyre.mu_y),
+            c_alpha_floor: lane(&|c| 0.01 * c.tyre.c_alpha[0]),
+            c_kappa_floor: lane(&|c| 0.01 * c.tyre.c_kappa[0]),
             k_long: lane(&|c| c.k_long),
             k_lat: lane(&|c| c.k_lat),
             circle: front.ellipse_n == 2.0 && rear.ellipse_n == 2.0,
@@ -289,76 +294,94 @@ impl FourTyres {
         fz: [f64; 4],
         camber_deg: [f64; 4],
     ) -> (FourForces, [f64; 4]) {
+        let l = Portable;
+        let (f, cx) = self.forces_with(l, l.load(kappa), l.load(alpha), fz, l.load(camber_deg));
+        (
+            FourForces {
+                fx: f[0].to_array(),
+                fy: f[1].to_array(),
+                fx_max: f[2].to_array(),
+            },
+            cx.to_array(),
+        )
+    }
+
+    /// [`FourTyres::forces`] in the lanes of `l`: `([F_x, F_y, F_x,max], C_x)`.
+    /// The same operations in the same order for either backend (so the
+    /// same bits); the curve reads are per lane.
+    #[inline(always)]
+    pub fn forces_with<L: Lanes>(
+        &self,
+        l: L,
+        kappa: L::F,
+        alpha: L::F,
+        fz: [f64; 4],
+        camber_deg: L::F,
+    ) -> ([L::F; 3], L::F) {
         if !self.circle {
+            let (k, a, c) = (kappa.to_array(), alpha.to_array(), camber_deg.to_array());
             let mut out = FourForces::default();
             let mut stiffness = [0.0; 4];
             for i in 0..4 {
-                let c = &self.axles[i / 2];
-                let f = combined_mf(c, kappa[i], alpha[i], fz[i], camber_deg[i]);
+                let cv = &self.axles[i / 2];
+                let f = combined_mf(cv, k[i], a[i], fz[i], c[i]);
                 (out.fx[i], out.fy[i], out.fx_max[i]) = (f.fx, f.fy, f.fx_max);
-                stiffness[i] = c.tyre.slip_stiffness(fz[i].max(1.0));
+                stiffness[i] = cv.tyre.slip_stiffness(fz[i].max(1.0));
             }
-            return (out, stiffness);
+            return (
+                [l.load(out.fx), l.load(out.fy), l.load(out.fx_max)],
+                l.load(stiffness),
+            );
         }
-        let (mut dx, mut dy, mut sx, mut sy) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-        let (mut cx, mut cy, mut s, mut fx_max) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        let v = |a: &[f64; 4]| l.load(*a);
+        let fzv = l.load(fz);
+        let load = fzv.fmax(l.splat(0.0));
+        let mu_y =
+            (v(&self.mu_y) + v(&self.sens_y) * (load - v(&self.fz0))).fmax(v(&self.mu_y_floor));
+        let mu_x =
+            (v(&self.mu_x) + v(&self.sens_x) * (load - v(&self.fz0))).fmax(v(&self.mu_x_floor));
+        let dc = camber_deg - v(&self.camber_opt);
+        let one = l.splat(1.0);
+        let cam_y = (one - v(&self.camber_sens_y) * dc * dc).fmax(l.splat(0.3));
+        let cam_x = (one - v(&self.camber_sens_x) * camber_deg * camber_deg).fmax(l.splat(0.3));
+        let fx_max = mu_x * load * cam_x;
+        let dx = fx_max.fmax(l.splat(1e-9));
+        let dy = (mu_y * load * cam_y).fmax(l.splat(1e-9));
+        let f1 = fzv.fmax(one);
+        let cx = (v(&self.c_kappa[0]) * f1 + v(&self.c_kappa[1]) * f1 * f1)
+            .fmax(v(&self.c_kappa_floor) * f1);
+        let cy = (v(&self.c_alpha[0]) * f1 + v(&self.c_alpha[1]) * f1 * f1)
+            .fmax(v(&self.c_alpha_floor) * f1);
+        let (px, py) = (v(&self.k_long) * dx, v(&self.k_lat) * dy);
+        let inv = one / (px * py);
+        let sx = kappa * cx * py * inv;
+        let sy = alpha * cy * px * inv;
+        let s = (sx * sx + sy * sy).sqrt();
+        let si = s.fmax(l.splat(1e-12));
+        let q = one / (si * (one + si));
+        let inv_s = (one + si) * q;
+        let z = (si * si * q).to_array();
+        let (mut gx, mut gy) = ([0.0; 4], [0.0; 4]);
         for i in 0..4 {
-            let load = fmax(fz[i], 0.0);
-            let mu_y = fmax(
-                self.mu_y[i] + self.sens_y[i] * (load - self.fz0[i]),
-                0.1 * self.mu_y[i],
-            );
-            let mu_x = fmax(
-                self.mu_x[i] + self.sens_x[i] * (load - self.fz0[i]),
-                0.1 * self.mu_x[i],
-            );
-            let dc = camber_deg[i] - self.camber_opt[i];
-            let cam_y = fmax(1.0 - self.camber_sens_y[i] * dc * dc, 0.3);
-            let cam_x = fmax(
-                1.0 - self.camber_sens_x[i] * camber_deg[i] * camber_deg[i],
-                0.3,
-            );
-            fx_max[i] = mu_x * load * cam_x;
-            dx[i] = fmax(fx_max[i], 1e-9);
-            dy[i] = fmax(mu_y * load * cam_y, 1e-9);
-            let f1 = fmax(fz[i], 1.0);
-            cx[i] = fmax(
-                self.c_kappa[0][i] * f1 + self.c_kappa[1][i] * f1 * f1,
-                0.01 * self.c_kappa[0][i] * f1,
-            );
-            cy[i] = fmax(
-                self.c_alpha[0][i] * f1 + self.c_alpha[1][i] * f1 * f1,
-                0.01 * self.c_alpha[0][i] * f1,
-            );
-            let (px, py) = (self.k_long[i] * dx[i], self.k_lat[i] * dy[i]);
-            let inv = 1.0 / (px * py);
-            sx[i] = kappa[i] * cx[i] * py * inv;
-            sy[i] = alpha[i] * cy[i] * px * inv;
-            s[i] = (sx[i] * sx[i] + sy[i] * sy[i]).sqrt();
+            (gx[i], gy[i]) = self.pairs[i / 2].at_z(z[i]);
         }
-        let (mut inv_s, mut z) = ([0.0; 4], [0.0; 4]);
+        let curve_x = dx * sx * inv_s * l.load(gx);
+        let curve_y = dy * sy * inv_s * l.load(gy);
+        let (s, fx_max_a) = (s.to_array(), fx_max.to_array());
+        let (curve_x, curve_y) = (curve_x.to_array(), curve_y.to_array());
+        // The two rare cases per lane: no load, and both slips vanishing
+        // (the slopes at the origin).
+        let lin_x = (cx * kappa).to_array();
+        let lin_y = (cy * alpha).to_array();
+        let (mut fx, mut fy, mut fm) = (curve_x, curve_y, fx_max_a);
         for i in 0..4 {
-            let si = fmax(s[i], 1e-12);
-            let q = 1.0 / (si * (1.0 + si));
-            inv_s[i] = (1.0 + si) * q;
-            z[i] = si * si * q;
-        }
-        let mut out = FourForces::default();
-        for i in 0..4 {
-            (out.fx[i], out.fy[i], out.fx_max[i]) = if fz[i] <= 0.0 {
-                (0.0, 0.0, 0.0)
+            if fz[i] <= 0.0 {
+                (fx[i], fy[i], fm[i]) = (0.0, 0.0, 0.0);
             } else if s[i] < 1e-12 {
-                (cx[i] * kappa[i], cy[i] * alpha[i], fx_max[i])
-            } else {
-                let (gx, gy) = self.pairs[i / 2].at_z(z[i]);
-                (
-                    dx[i] * sx[i] * inv_s[i] * gx,
-                    dy[i] * sy[i] * inv_s[i] * gy,
-                    fx_max[i],
-                )
-            };
+                (fx[i], fy[i]) = (lin_x[i], lin_y[i]);
+            }
         }
-        (out, cx)
+        ([l.load(fx), l.load(fy), l.load(fm)], cx)
     }
 }
 
