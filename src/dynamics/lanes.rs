@@ -26,6 +26,8 @@ pub trait Lanes: Copy {
     /// Lane `k` of output `j` is `rows[k][j]`: eight coefficients of each
     /// lane's own table row, transposed into eight vectors.
     fn rows(self, rows: [&[f64; 8]; 4]) -> [Self::F; 8];
+    /// The 4 x 4 transpose: lane `k` of output `j` is lane `j` of `v[k]`.
+    fn transpose(self, v: [Self::F; 4]) -> [Self::F; 4];
 }
 
 /// Four lanes of `f64` with lane-wise arithmetic.
@@ -81,6 +83,10 @@ impl Lanes for Portable {
     #[inline(always)]
     fn rows(self, rows: [&[f64; 8]; 4]) -> [P4; 8] {
         std::array::from_fn(|j| P4(rows.map(|r| r[j])))
+    }
+    #[inline(always)]
+    fn transpose(self, v: [P4; 4]) -> [P4; 4] {
+        std::array::from_fn(|j| P4(v.map(|r| r.0[j])))
     }
 }
 
@@ -230,6 +236,22 @@ mod avx2 {
                 out
             }
         }
+        #[inline(always)]
+        fn transpose(self, v: [A4; 4]) -> [A4; 4] {
+            // SAFETY: AVX2 present (register shuffles only).
+            unsafe {
+                let t0 = _mm256_unpacklo_pd(v[0].0, v[1].0);
+                let t1 = _mm256_unpackhi_pd(v[0].0, v[1].0);
+                let t2 = _mm256_unpacklo_pd(v[2].0, v[3].0);
+                let t3 = _mm256_unpackhi_pd(v[2].0, v[3].0);
+                [
+                    A4(_mm256_permute2f128_pd::<0x20>(t0, t2)),
+                    A4(_mm256_permute2f128_pd::<0x20>(t1, t3)),
+                    A4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
+                    A4(_mm256_permute2f128_pd::<0x31>(t1, t3)),
+                ]
+            }
+        }
     }
 
     macro_rules! a4_binop {
@@ -349,6 +371,15 @@ mod tests {
                 .map(|r| std::array::from_fn(|j| (r * 8 + j) as f64 + 0.5))
                 .collect();
             let rows = [&table[3], &table[0], &table[15], &table[3]];
+            let four = rows.map(|r| [r[0], r[1], r[2], r[3]]);
+            let (pt, vt) = (
+                Portable.transpose(four.map(|r| Portable.load(r))),
+                v.transpose(four.map(|r| v.load(r))),
+            );
+            for j in 0..4 {
+                assert_eq!(pt[j].to_array(), vt[j].to_array(), "transposed {j}");
+                assert_eq!(pt[j].to_array(), four.map(|r| r[j]));
+            }
             let (pr, vr) = (Portable.rows(rows), v.rows(rows));
             for j in 0..8 {
                 assert_eq!(pr[j].to_array(), vr[j].to_array(), "coefficient {j}");

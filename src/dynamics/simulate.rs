@@ -516,7 +516,7 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
             break;
         }
         let held = ctrl.held;
-        let (rates, lsd) = two_track::wheel_rates(p, &s, &u, &e);
+        let (rates, lsd) = two_track::wheel_rates_with(p, &s, &u, &e, lanes);
         let fast = h * lsd > CNAB2_MAX_H_LSD || rates.iter().any(|&l| h * l > CNAB2_MAX_H_TYRE);
         let omega = s.omega;
         match &history {

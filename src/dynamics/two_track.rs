@@ -90,8 +90,9 @@ pub fn wheel_steer(p: &Params, steer: f64) -> [f64; 4] {
 }
 
 /// Sine and cosine of each wheel's steer, from one `sin_cos` of the
-/// steer and the toe's (constant) by the angle-sum rule.
-#[inline]
+/// steer and the toe's (constant) by the angle-sum rule (the model uses
+/// [`wheel_steer_sin_cos_lanes`], tested against this).
+#[cfg(test)]
 fn wheel_steer_sin_cos(p: &Params, steer: (f64, f64)) -> ([f64; 4], [f64; 4]) {
     let (sd, cd) = steer;
     let (st, ct) = p.toe_sin_cos[0];
@@ -99,6 +100,26 @@ fn wheel_steer_sin_cos(p: &Params, steer: (f64, f64)) -> ([f64; 4], [f64; 4]) {
     (
         [sd * ct - cd * st, sd * ct + cd * st, -sr, sr],
         [cd * ct + sd * st, cd * ct - sd * st, cr, cr],
+    )
+}
+
+/// [`wheel_steer_sin_cos`] in lanes: the front lanes by the same
+/// products (`a - b` as `a + (-b)`, the same value), the rear lanes the
+/// toe's constants.
+#[inline(always)]
+fn wheel_steer_sin_cos_lanes<L: Lanes>(p: &Params, l: L, steer: (f64, f64)) -> (L::F, L::F) {
+    let (sd, cd) = (l.splat(steer.0), l.splat(steer.1));
+    let (st, ct) = p.toe_sin_cos[0];
+    let (sr, cr) = p.toe_sin_cos[1];
+    let (front_ct, front_st) = (l.load([ct, ct, 0.0, 0.0]), l.load([-st, st, 0.0, 0.0]));
+    let sin_front = sd * front_ct + cd * front_st;
+    let cos_front = cd * front_ct - sd * front_st;
+    // Lanes 0 and 1 from the products, 2 and 3 the constants.
+    let lane = l.load([0.0, 0.0, 1.0, 1.0]);
+    let half = l.splat(0.5);
+    (
+        lane.select_lt(half, sin_front, l.load([0.0, 0.0, -sr, sr])),
+        lane.select_lt(half, cos_front, l.load([0.0, 0.0, cr, cr])),
     )
 }
 
@@ -138,8 +159,7 @@ pub fn derivative_with<const OUTPUTS: bool, const FULL: bool, L: Lanes>(
     let vm = &p.vm;
     let loads = p.tyre_loads(s);
     // Lane by lane over the four wheels, the rare large slip angle fixed after.
-    let (sin_d, cos_d) = wheel_steer_sin_cos(p, trig.steer);
-    let (sin_d, cos_d) = (l.load(sin_d), l.load(cos_d));
+    let (sin_d, cos_d) = wheel_steer_sin_cos_lanes(p, l, trig.steer);
     let omega = l.load(s.omega);
     let rad = l.load(p.wheel_radius_m);
     let (wx, wy) = (l.load(p.wheel_x_m), l.load(p.wheel_y_m));
@@ -192,27 +212,40 @@ pub fn derivative_with<const OUTPUTS: bool, const FULL: bool, L: Lanes>(
         .fmax(omega * rad / l.splat(SLIP_SPEED_FLOOR_MPS));
     let fade = l.splat(1.0).fmin(fade);
     let roll_torque = l.splat(vm.rolling_resistance) * l.load(loads.fz_n) * rad * fade;
-    // The sums in wheel order (as a scalar loop would add them).
-    let (fxb, fyb, mzi, power) = (
-        fxb.to_array(),
-        fyb.to_array(),
-        mzi.to_array(),
-        power.to_array(),
-    );
-    let (mut fx_sum, mut fy_sum, mut mz, mut tyre_power) = (0.0, 0.0, 0.0, 0.0);
-    for i in 0..4 {
-        fx_sum += fxb[i];
-        fy_sum += fyb[i];
-        mz += mzi[i];
-        tyre_power += power[i];
-    }
+    // The four sums in wheel order (as a scalar loop would add them from
+    // zero), in the lanes of one vector: lane j of row i is wheel i's
+    // term of sum j.
+    let [w0, w1, w2, w3] = l.transpose([fxb, fyb, mzi, power]);
+    let [fx_sum, fy_sum, mz, tyre_power] = (l.splat(0.0) + w0 + w1 + w2 + w3).to_array();
     let force = FourForces {
         fx: fx.to_array(),
         fy: fy.to_array(),
         fx_max: fx_max.to_array(),
     };
-    let roll_torque = roll_torque.to_array();
-    wheel_accelerations(p, s, &force, &drive, &brake, &roll_torque, &mut ds);
+    if p.vm.powertrain.differential == Differential::Locked {
+        let roll_torque = roll_torque.to_array();
+        wheel_accelerations(p, s, &force, &drive, &brake, &roll_torque, &mut ds);
+    } else {
+        // [`wheel_accelerations`] without a locked axle, in lanes: the
+        // same operations per wheel. A wheel not spinning forward keeps
+        // the net torque only if it is positive: `f64::max(x, 0.0)` there
+        // and `if x > 0 { x } else { 0 }` here agree for every `x` but -0
+        // (both give 0 for NaN), and the net torque is never -0: a
+        // difference `a - b` is -0 only for `a` = -0 and `b` = +0, back
+        // to a drive torque of -0, which `drive_torques` never gives
+        // (0, or half a non-zero total plus or minus the clutch torque).
+        let radius = l.load([p.radius_m[0], p.radius_m[0], p.radius_m[1], p.radius_m[1]]);
+        let inertia = l.load([
+            p.wheel_inertia_kg_m2[0],
+            p.wheel_inertia_kg_m2[0],
+            p.wheel_inertia_kg_m2[1],
+            p.wheel_inertia_kg_m2[1],
+        ]);
+        let net = l.load(drive) - fx * radius - roll_torque - l.load(brake);
+        let zero = l.splat(0.0);
+        let held = zero.select_lt(omega, net, net.fmax(zero));
+        ds.omega = (held / inertia).to_array();
+    }
     let drag = vm.drag_n(s.vx) * s.vx.signum();
     let m = vm.mass_kg;
     let ax = (fx_sum - drag) / m;
@@ -234,6 +267,7 @@ pub fn derivative_with<const OUTPUTS: bool, const FULL: bool, L: Lanes>(
     if !FULL {
         return ds;
     }
+    let roll_torque = roll_torque.to_array();
     let mut roll_power = 0.0;
     for i in 0..4 {
         roll_power -= roll_torque[i] * s.omega[i];
@@ -375,10 +409,32 @@ pub fn wheel_mode_rate(p: &Params, s: &State, u: &Inputs, eval: &Eval) -> f64 {
 /// which has no wheel spins.
 #[inline(always)]
 pub fn wheel_rates(p: &Params, s: &State, u: &Inputs, eval: &Eval) -> ([f64; 4], f64) {
+    wheel_rates_with(p, s, u, eval, Portable)
+}
+
+/// [`wheel_rates`] with the per-wheel rates in the lanes of `l` (the same
+/// operations per lane).
+#[inline(always)]
+pub fn wheel_rates_with<L: Lanes>(
+    p: &Params,
+    s: &State,
+    u: &Inputs,
+    eval: &Eval,
+    l: L,
+) -> ([f64; 4], f64) {
     if p.options.model != super::ModelKind::TwoTrack {
         return ([0.0; 4], 0.0);
     }
-    let mut rate = tyre_rates(p, s, eval);
+    let speed = (l.splat(s.vx) - l.splat(s.r) * l.load(p.wheel_y_m))
+        .abs()
+        .fmax(l.splat(SLIP_SPEED_FLOOR_MPS));
+    let r2i = [
+        p.r2_per_inertia[0],
+        p.r2_per_inertia[0],
+        p.r2_per_inertia[1],
+        p.r2_per_inertia[1],
+    ];
+    let mut rate = (l.load(eval.slip_stiffness_n) * l.load(r2i) / speed).to_array();
     if p.vm.powertrain.differential == Differential::Locked {
         for axle in 0..2 {
             let driven = if axle == 0 {
@@ -452,6 +508,33 @@ mod tests {
                         "{}",
                         x[k]
                     );
+                }
+            }
+        }
+    }
+
+    /// The wheels' steer sines and cosines in lanes are the scalar
+    /// angle-sum rule's to the bit (both backends, toe in and out).
+    #[test]
+    fn the_lane_steer_trig_is_the_scalar_one() {
+        use super::super::lanes::{Four, Portable};
+        use super::super::{ModelOptions, Params};
+        let car = crate::car::CarSpec::default_car().build().unwrap();
+        let mut p = Params::new(&car, ModelOptions::default());
+        for toe in [[0.0, 0.0], [0.002, -0.003], [-0.01, 0.004]] {
+            p.toe_rad = toe;
+            p.toe_sin_cos = toe.map(f64::sin_cos);
+            for k in -300..=300 {
+                let steer = (k as f64 * 0.0017).sin_cos();
+                let (ws, wc) = super::wheel_steer_sin_cos(&p, steer);
+                let (ps, pc) = super::wheel_steer_sin_cos_lanes(&p, Portable, steer);
+                assert_eq!(ps.to_array().map(f64::to_bits), ws.map(f64::to_bits));
+                assert_eq!(pc.to_array().map(f64::to_bits), wc.map(f64::to_bits));
+                #[cfg(target_arch = "x86_64")]
+                if let Some(v) = super::super::lanes::Avx2::detect() {
+                    let (vs, vc) = super::wheel_steer_sin_cos_lanes(&p, v, steer);
+                    assert_eq!(vs.to_array().map(f64::to_bits), ws.map(f64::to_bits));
+                    assert_eq!(vc.to_array().map(f64::to_bits), wc.map(f64::to_bits));
                 }
             }
         }

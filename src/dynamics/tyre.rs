@@ -360,28 +360,37 @@ impl FourTyres {
         let si = s.fmax(l.splat(1e-12));
         let q = one / (si * (one + si));
         let inv_s = (one + si) * q;
-        let z = (si * si * q).to_array();
-        let (mut gx, mut gy) = ([0.0; 4], [0.0; 4]);
-        for i in 0..4 {
-            (gx[i], gy[i]) = self.pairs[i / 2].at_z(z[i]);
-        }
-        let curve_x = dx * sx * inv_s * l.load(gx);
-        let curve_y = dy * sy * inv_s * l.load(gy);
-        let (s, fx_max_a) = (s.to_array(), fx_max.to_array());
-        let (curve_x, curve_y) = (curve_x.to_array(), curve_y.to_array());
+        let z = si * si * q;
+        let (gx, gy) = self.curves_at(l, z);
+        let curve_x = dx * sx * inv_s * gx;
+        let curve_y = dy * sy * inv_s * gy;
         // The two rare cases per lane: no load, and both slips vanishing
         // (the slopes at the origin).
-        let lin_x = (cx * kappa).to_array();
-        let lin_y = (cy * alpha).to_array();
-        let (mut fx, mut fy, mut fm) = (curve_x, curve_y, fx_max_a);
-        for i in 0..4 {
-            if fz[i] <= 0.0 {
-                (fx[i], fy[i], fm[i]) = (0.0, 0.0, 0.0);
-            } else if s[i] < 1e-12 {
-                (fx[i], fy[i]) = (lin_x[i], lin_y[i]);
-            }
-        }
-        ([l.load(fx), l.load(fy), l.load(fm)], cx)
+        let zero = l.splat(0.0);
+        let tiny = l.splat(1e-12);
+        let fx = fzv.select_le(zero, zero, s.select_lt(tiny, cx * kappa, curve_x));
+        let fy = fzv.select_le(zero, zero, s.select_lt(tiny, cy * alpha, curve_y));
+        let fm = fzv.select_le(zero, zero, fx_max);
+        ([fx, fy, fm], cx)
+    }
+
+    /// Both unit curves of each lane's axle at `z` in `[0, 1]` (the front
+    /// pair for lanes 0 and 1, the rear for 2 and 3): [`CurvePair::at_z`]
+    /// in lanes. The interval `(z N as u32).min(N - 1)` is taken as the
+    /// truncation of `z N` clamped to `[0, N - 1]` (the same index for
+    /// every `z`, NaN included: NaN and negatives give 0), the position in
+    /// it `z N` less the index, then the same Horner steps.
+    #[inline(always)]
+    fn curves_at<L: Lanes>(&self, l: L, z: L::F) -> (L::F, L::F) {
+        let x = z * l.splat(UNIT_CURVE_N as f64);
+        let clamped = x
+            .fmax(l.splat(0.0))
+            .fmin(l.splat((UNIT_CURVE_N - 1) as f64));
+        let (i, whole) = clamped.trunc_index();
+        let t = x - whole;
+        let (f, r) = (&self.pairs[0].coef, &self.pairs[1].coef);
+        let [a, b, c, d, e, g, h, k] = l.rows([&f[i[0]], &f[i[1]], &r[i[2]], &r[i[3]]]);
+        (((a * t + b) * t + c) * t + d, ((e * t + g) * t + h) * t + k)
     }
 }
 
