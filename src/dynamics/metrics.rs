@@ -202,6 +202,15 @@ fn mean(samples: &[Sample], f: impl Fn(&Sample) -> f64) -> f64 {
 
 /// All metrics of a run.
 pub fn compute(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
+    compute_inline(p, plan, samples)
+}
+
+/// [`compute`] inlined where it is called, with its per-sample passes
+/// (`common`, `sine`, `stability`): the time loop's AVX2 copy then
+/// compiles them for AVX2 as well (the same operations, so the same bits;
+/// the loop's test compares the metrics of both copies).
+#[inline(always)]
+pub(super) fn compute_inline(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
     let mut m = common(p, plan, samples);
     let completed = samples
         .last()
@@ -224,6 +233,7 @@ pub fn compute(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
 
 /// Measures every run has, in one pass over the samples (each sample is
 /// several cache lines; one pass reads them once instead of once per measure).
+#[inline(always)]
 fn common(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
     let Some(last) = samples.last() else {
         return Metrics::default();
@@ -334,7 +344,7 @@ impl<'a> Deviations<'a> {
     }
 
     /// The deviation of sample `i` (called for `i = 0, 1, ...`).
-    #[inline]
+    #[inline(always)]
     fn at(&mut self, i: usize) -> f64 {
         let samples = self.samples;
         let s = &samples[i];
@@ -506,6 +516,7 @@ pub fn identify_mode(samples: &[Sample], from: usize, vy_ss: f64, r_ss: f64) -> 
 /// rotation adds a few ulps of rounding, so the basis stays within about
 /// 1e-13 of the exact one (tested), six orders below the metrics' digits,
 /// for one sine per 64 samples instead of one per sample.
+#[inline(always)]
 fn fourier<const N: usize>(
     samples: &[Sample],
     t0: f64,
@@ -551,6 +562,7 @@ fn gain_phase(x: (f64, f64), y: (f64, f64)) -> (f64, f64) {
     (gain, lag)
 }
 
+#[inline(always)]
 fn sine(plan: &Plan, samples: &[Sample]) -> Option<SineMetrics> {
     let f = plan.frequency_hz;
     let period = 1.0 / f;
@@ -758,6 +770,7 @@ fn in_turn(plan: &Plan, samples: &[Sample]) -> Option<InTurnMetrics> {
 /// off by 1 %, sideslip beyond 5 deg) or the run ends; a positive slope
 /// above 0.05 1/s is divergence at that rate (for a linear car above its
 /// critical speed, the positive eigenvalue).
+#[inline(always)]
 fn stability(plan: &Plan, samples: &[Sample]) -> (bool, Option<f64>) {
     let n = samples.len();
     if n < 50 {

@@ -18,7 +18,7 @@ use super::control::{CONTROL_PERIOD_S, Controller, Held};
 use super::lanes::Avx2;
 use super::lanes::{Four, Lanes, Portable};
 use super::manoeuvre::{Manoeuvre, Plan, Start, SteerSource};
-use super::metrics::{Metrics, compute};
+use super::metrics::Metrics;
 use super::params::Params;
 use super::state::{State, cnab2_step, rk4_step};
 use super::{
@@ -545,7 +545,7 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
         }
         clamp_wheels(&mut s);
     }
-    let metrics = compute(p, plan, &samples);
+    let metrics = super::metrics::compute_inline(p, plan, &samples);
     Run {
         plan: plan.clone(),
         samples,
