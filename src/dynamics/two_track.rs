@@ -269,8 +269,8 @@ pub fn derivative_with<const OUTPUTS: bool, const FULL: bool, L: Lanes>(
     }
     let roll_torque = roll_torque.to_array();
     let mut roll_power = 0.0;
-    for i in 0..4 {
-        roll_power -= roll_torque[i] * s.omega[i];
+    for (t, w) in roll_torque.iter().zip(s.omega) {
+        roll_power -= t * w;
     }
     out.alpha_rad = alpha;
     out.kappa = kappa.to_array();
