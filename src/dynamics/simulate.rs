@@ -409,11 +409,13 @@ const CNAB2_MAX_H_TYRE: f64 = 8.0;
 /// step.
 ///
 /// On an x86-64 CPU with AVX2 the loop runs in a copy compiled for it
-/// ([`run_plan_avx2`]): the model's four-wheel lanes then fit one vector
-/// register instead of two. The arithmetic is the same IEEE operations in
-/// the same order (no fused multiply-adds: Rust never contracts `a * b +
-/// c`), so both copies give the same bits; only the instruction count
-/// differs (a fifth fewer per step).
+/// ([`run_plan_avx2`]), with the two-track model's per-wheel arithmetic
+/// in explicit four-lane vectors ([`super::lanes::Avx2`]: one register
+/// per four-wheel quantity) and the metrics compiled into it. The
+/// arithmetic is the same IEEE operations in the same order (no fused
+/// multiply-adds: Rust never contracts `a * b + c`, and the lanes do
+/// per lane what the portable code does), so both copies give the same
+/// bits; only the instruction count differs.
 pub fn run_plan(p: &Params, plan: &Plan) -> Run {
     run_plan_dispatch::<false>(p, plan)
 }
