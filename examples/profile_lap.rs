@@ -5,7 +5,9 @@
 //! full-model simulator), `simulate` (`sim::simulate`, what a setup change
 //! costs: the simulator built and the lap driven), `profile`
 //! (`Simulator::run_profile`, the speed profile without the per-station
-//! tyre state) or `envelope` (a lap on a prebuilt envelope).
+//! tyre state), `envelope` (a lap on a prebuilt envelope), `course` (a
+//! setup step's lap: the car built and driven on a prepared course, cold)
+//! or `warm` (the same, warm-started from the baseline setup's lap).
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(50);
@@ -31,12 +33,31 @@ fn main() {
     let sim = apex::sim::Simulator::new(&car, mode);
     let (lap, stats) = sim.run_counted(&track, 5.0).unwrap();
     let opts = apex::sim::SimOptions::default();
+    let course = apex::sim::Course::new(&track, 5.0).unwrap();
+    let (_, warm) = sim.run_course(&course, None).unwrap();
+    // One step of the front bar, as the trainer's `]`.
+    let mut stepped = spec.clone();
+    let arb = stepped.get_f64("setup.arb_front_nm_per_deg").unwrap();
+    stepped
+        .set("setup.arb_front_nm_per_deg", toml::Value::Float(arb * 1.1))
+        .unwrap();
+    let stepped = stepped.build().unwrap();
     let t0 = std::time::Instant::now();
     let mut t = 0.0;
     for _ in 0..n {
         t += match kind {
             "simulate" => apex::sim::simulate(&car, &track, &opts).unwrap(),
             "profile" => sim.run_profile(&track, 5.0).unwrap(),
+            "course" => {
+                apex::sim::simulate_course(&stepped, &course, mode, None)
+                    .unwrap()
+                    .0
+            }
+            "warm" => {
+                apex::sim::simulate_course(&stepped, &course, mode, Some(&warm))
+                    .unwrap()
+                    .0
+            }
             _ => sim.run(&track, 5.0).unwrap(),
         }
         .lap_time_s;

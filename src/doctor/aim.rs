@@ -144,6 +144,7 @@ fn probe(
 
 /// The size of the cause's remedy whose phase balance lands closest to
 /// `target_deg` (see the module documentation), or why it cannot be tried.
+/// `tr` is the track resampled at the lap's step (the course's stations).
 #[allow(clippy::too_many_arguments)]
 pub fn size_remedy(
     kb: &KnowledgeBase,
@@ -151,16 +152,14 @@ pub fn size_remedy(
     cause: &Cause,
     spec: &CarSpec,
     car: &Car,
-    track: &Track,
-    step_m: f64,
+    tr: &Track,
     base: &Lap,
     target_deg: f64,
 ) -> Result<Sized, String> {
-    let tr = track.resampled(step_m);
     let mut evaluations = 0usize;
     let mut eval = |ch: &[ParamChange]| {
         evaluations += 1;
-        probe(spec, ch, c, &tr, base)
+        probe(spec, ch, c, tr, base)
     };
     // Word-valued causes: the one or two settings the chart names.
     if cause.remedy == RemedyDir::Set {

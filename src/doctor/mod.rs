@@ -951,8 +951,13 @@ fn plan_causes(
 /// times stay the baseline's. For the car that drove the lap it reproduces
 /// the lap. None if the lap does not match the track resampled at `step_m`.
 pub fn same_speed_lap(car: &Car, track: &Track, step_m: f64, lap: &Lap) -> Option<Lap> {
+    same_speed_lap_on(car, &track.resampled(step_m), lap)
+}
+
+/// [`same_speed_lap`] on the track already resampled at the lap's step
+/// (a [`Course`](crate::sim::Course)'s stations: no resampling per remedy).
+pub fn same_speed_lap_on(car: &Car, tr: &Track, lap: &Lap) -> Option<Lap> {
     use crate::vehicle::{Conditions, VehicleModel};
-    let tr = track.resampled(step_m);
     if tr.stations.len() != lap.samples.len() {
         return None;
     }
@@ -1078,7 +1083,10 @@ struct Ctx<'a> {
     c: &'static Complaint,
     spec: &'a CarSpec,
     car: &'a Car,
-    track: &'a Track,
+    /// The track at the step, built once for every remedy.
+    course: &'a crate::sim::Course,
+    /// The baseline lap's starts, when it was solved here.
+    warm: Option<&'a crate::sim::WarmStart>,
     opts: &'a SimOptions,
     base_lap: &'a Lap,
     target_deg: f64,
@@ -1095,8 +1103,7 @@ fn run_plan(x: &Ctx, plan: &Plan) -> Option<Result<Outcome, String>> {
                 cause,
                 x.spec,
                 x.car,
-                x.track,
-                x.opts.step_m,
+                x.course.stations_track(),
                 x.base_lap,
                 x.target_deg,
             ) {
@@ -1116,9 +1123,10 @@ fn run_plan(x: &Ctx, plan: &Plan) -> Option<Result<Outcome, String>> {
     };
     let run = || -> Result<Outcome, String> {
         let car = spec.build().map_err(|e| e.to_string())?;
-        let lap = crate::sim::simulate(&car, x.track, x.opts).map_err(|e| e.to_string())?;
+        let (lap, _) = crate::sim::simulate_course(&car, x.course, x.opts.mode, x.warm)
+            .map_err(|e| e.to_string())?;
         let mut o = outcome(&lap, x.c);
-        if let Some(same) = same_speed_lap(&car, x.track, x.opts.step_m, x.base_lap) {
+        if let Some(same) = same_speed_lap_on(&car, x.course.stations_track(), x.base_lap) {
             o.same_speed = Some(same.balance_norm_deg());
             o.measure = change_measure(&lap, &same, x.c);
             o.phase_balance = is_balance_complaint(x.c).then(|| complaint_balance(&same, x.c));
@@ -1160,8 +1168,9 @@ pub fn diagnose_to(
         )
     })?;
     let car = spec.build()?;
-    let base_lap = crate::sim::simulate(&car, track, opts)?;
-    diagnose_with_baseline_to(spec, &car, &base_lap, track, c, opts, target)
+    let course = crate::sim::Course::new(track, opts.step_m)?;
+    let (base_lap, warm) = crate::sim::simulate_course(&car, &course, opts.mode, None)?;
+    diagnose_on(spec, &car, &base_lap, &course, Some(&warm), c, opts, target)
 }
 
 /// [`diagnose`] with the baseline lap already simulated (the TUI and
@@ -1229,6 +1238,23 @@ pub fn diagnose_with_baseline_to(
     opts: &SimOptions,
     target: Option<PhaseBalance>,
 ) -> Result<Diagnosis, Error> {
+    let course = crate::sim::Course::new(track, opts.step_m)?;
+    diagnose_on(spec, car, base_lap, &course, None, c, opts, target)
+}
+
+/// [`diagnose_with_baseline_to`] on a prepared course, the remedies'
+/// laps started from the baseline's (`warm`, when it was solved on it).
+#[allow(clippy::too_many_arguments)]
+fn diagnose_on(
+    spec: &CarSpec,
+    car: &Car,
+    base_lap: &Lap,
+    course: &crate::sim::Course,
+    warm: Option<&crate::sim::WarmStart>,
+    c: &Complaint,
+    opts: &SimOptions,
+    target: Option<PhaseBalance>,
+) -> Result<Diagnosis, Error> {
     let kb = knowledge_base();
     // The complaint as the knowledge base holds it (a 'static borrow for the
     // worker threads).
@@ -1251,7 +1277,8 @@ pub fn diagnose_with_baseline_to(
         c,
         spec,
         car,
-        track,
+        course,
+        warm,
         opts,
         base_lap,
         target_deg: t,
