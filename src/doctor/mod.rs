@@ -1085,8 +1085,6 @@ struct Ctx<'a> {
     car: &'a Car,
     /// The track at the step, built once for every remedy.
     course: &'a crate::sim::Course,
-    /// The baseline lap's starts, when it was solved here.
-    warm: Option<&'a crate::sim::WarmStart>,
     opts: &'a SimOptions,
     base_lap: &'a Lap,
     target_deg: f64,
@@ -1123,7 +1121,7 @@ fn run_plan(x: &Ctx, plan: &Plan) -> Option<Result<Outcome, String>> {
     };
     let run = || -> Result<Outcome, String> {
         let car = spec.build().map_err(|e| e.to_string())?;
-        let (lap, _) = crate::sim::simulate_course(&car, x.course, x.opts.mode, x.warm)
+        let (lap, _) = crate::sim::simulate_course(&car, x.course, x.opts.mode, None)
             .map_err(|e| e.to_string())?;
         let mut o = outcome(&lap, x.c);
         if let Some(same) = same_speed_lap_on(&car, x.course.stations_track(), x.base_lap) {
@@ -1169,8 +1167,8 @@ pub fn diagnose_to(
     })?;
     let car = spec.build()?;
     let course = crate::sim::Course::new(track, opts.step_m)?;
-    let (base_lap, warm) = crate::sim::simulate_course(&car, &course, opts.mode, None)?;
-    diagnose_on(spec, &car, &base_lap, &course, Some(&warm), c, opts, target)
+    let (base_lap, _) = crate::sim::simulate_course(&car, &course, opts.mode, None)?;
+    diagnose_on(spec, &car, &base_lap, &course, c, opts, target)
 }
 
 /// [`diagnose`] with the baseline lap already simulated (the TUI and
@@ -1239,18 +1237,19 @@ pub fn diagnose_with_baseline_to(
     target: Option<PhaseBalance>,
 ) -> Result<Diagnosis, Error> {
     let course = crate::sim::Course::new(track, opts.step_m)?;
-    diagnose_on(spec, car, base_lap, &course, None, c, opts, target)
+    diagnose_on(spec, car, base_lap, &course, c, opts, target)
 }
 
-/// [`diagnose_with_baseline_to`] on a prepared course, the remedies'
-/// laps started from the baseline's (`warm`, when it was solved on it).
+/// [`diagnose_with_baseline_to`] on a prepared course (built once for
+/// every remedy's lap and same-speed balance). The remedies' laps are
+/// solved cold: warm-started from the baseline they move by up to 1.2e-5
+/// of the lap time (see `sim::WarmStart`).
 #[allow(clippy::too_many_arguments)]
 fn diagnose_on(
     spec: &CarSpec,
     car: &Car,
     base_lap: &Lap,
     course: &crate::sim::Course,
-    warm: Option<&crate::sim::WarmStart>,
     c: &Complaint,
     opts: &SimOptions,
     target: Option<PhaseBalance>,
@@ -1278,7 +1277,6 @@ fn diagnose_on(
         spec,
         car,
         course,
-        warm,
         opts,
         base_lap,
         target_deg: t,

@@ -6,13 +6,21 @@
 //! same station from there instead of from the neighbouring station's
 //! answer.
 //!
-//! A start changes only where a root-find begins, not what it converges
-//! to: the searches stop on their own tolerances (edges 1e-6 m/s^2,
-//! cornering speed 1e-7 of the top speed, capacity slip angle 1e-4
-//! relative with the force to ~1e-11, slip angle 1e-7 of the peak's), so a
-//! warm lap agrees with a cold one to those tolerances (see the solver
-//! tests, `warm_start_*`). A cold lap (no start) is bit for bit the lap
-//! without this module: seeding does nothing then.
+//! Only the capacity and slip-angle searches are seeded. Seeding the
+//! traction and braking edges and the cornering speed from the previous
+//! lap was tried: those margins have several roots at knife-edge stations
+//! and the lap moved by up to 1e-2 of its time (GT3, autocross, large
+//! setup change). With the capacity and slip seeds alone, warm and cold
+//! laps agree to 3.4e-10 of the lap time on every shipped car and track
+//! after one setup step and after large changes (`tests/solver_warm.rs`),
+//! but not always: the capacity of two tyres whose peaks lie far apart
+//! can have two local maxima between them, and the troubleshooter's
+//! remedy laps (GT3, club circuit, front bar 600 -> 90 N m/deg) moved by
+//! 1.2e-5 of the lap time warm-started from the baseline. The saving is
+//! small (4.5 % of a Spa lap's instructions, none on the club circuit),
+//! so the trainer and the troubleshooter solve cold; the API stays for
+//! measured use. A cold lap (no start) is bit for bit the lap without
+//! this module: seeding does nothing then.
 
 use crate::vehicle::Hints;
 

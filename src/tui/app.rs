@@ -229,8 +229,6 @@ pub struct App {
     /// The track at the step, kept between setup steps (rebuilt when
     /// either changes: the cache compares the whole track).
     course: crate::sim::CourseCache,
-    /// The current lap's per-station starts for the next setup step's lap.
-    warm: Option<crate::sim::WarmStart>,
     pub quit: bool,
     pub frame: u64,
     /// Bumped whenever a lap or the reference changes (render caches key on it).
@@ -299,7 +297,6 @@ impl App {
             track,
             sim_opts,
             course: crate::sim::CourseCache::default(),
-            warm: None,
             model,
             traces: Traces::default(),
             ref_traces: Traces::from_lap(&reference),
@@ -874,17 +871,16 @@ impl App {
     pub fn resimulate(&mut self, spec: CarSpec) -> Result<(), String> {
         let car = spec.build().map_err(|e| e.to_string())?;
         let t0 = Instant::now();
-        // The course is reused while the track and step stay; the lap
-        // starts from the current one's (a setup step is a small change).
+        // The course is reused while the track and step stay. The lap is
+        // solved cold: a warm start saves nothing here and can move a lap
+        // (see `sim::WarmStart`).
         let course = self
             .course
             .get(&self.track, self.sim_opts.step_m)
             .map_err(|e| e.to_string())?;
-        let (lap, warm) =
-            crate::sim::simulate_course(&car, course, self.sim_opts.mode, self.warm.as_ref())
-                .map_err(|e| e.to_string())?;
+        let (lap, _) = crate::sim::simulate_course(&car, course, self.sim_opts.mode, None)
+            .map_err(|e| e.to_string())?;
         self.stats.record_resim(t0.elapsed());
-        self.warm = Some(warm);
         let s = self.lap.samples.get(self.idx).map_or(0.0, |x| x.s_m);
         self.model = VehicleModel::new(&car);
         self.spec = spec;
