@@ -5,9 +5,8 @@
 //! full-model simulator), `simulate` (`sim::simulate`, what a setup change
 //! costs: the simulator built and the lap driven), `profile`
 //! (`Simulator::run_profile`, the speed profile without the per-station
-//! tyre state), `envelope` (a lap on a prebuilt envelope), `course` (a
-//! setup step's lap: the car built and driven on a prepared course, cold)
-//! or `warm` (the same, warm-started from the baseline setup's lap).
+//! tyre state), `envelope` (a lap on a prebuilt envelope) or `course` (a
+//! setup step's lap: the car built and driven on a prepared course).
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(50);
@@ -34,7 +33,6 @@ fn main() {
     let (lap, stats) = sim.run_counted(&track, 5.0).unwrap();
     let opts = apex::sim::SimOptions::default();
     let course = apex::sim::Course::new(&track, 5.0).unwrap();
-    let (_, warm) = sim.run_course(&course, None).unwrap();
     // One step of the front bar, as the trainer's `]`.
     let mut stepped = spec.clone();
     let arb = stepped.get_f64("setup.arb_front_nm_per_deg").unwrap();
@@ -48,16 +46,7 @@ fn main() {
         t += match kind {
             "simulate" => apex::sim::simulate(&car, &track, &opts).unwrap(),
             "profile" => sim.run_profile(&track, 5.0).unwrap(),
-            "course" => {
-                apex::sim::simulate_course(&stepped, &course, mode, None)
-                    .unwrap()
-                    .0
-            }
-            "warm" => {
-                apex::sim::simulate_course(&stepped, &course, mode, Some(&warm))
-                    .unwrap()
-                    .0
-            }
+            "course" => apex::sim::simulate_course(&stepped, &course, mode).unwrap(),
             _ => sim.run(&track, 5.0).unwrap(),
         }
         .lap_time_s;

@@ -1121,8 +1121,8 @@ fn run_plan(x: &Ctx, plan: &Plan) -> Option<Result<Outcome, String>> {
     };
     let run = || -> Result<Outcome, String> {
         let car = spec.build().map_err(|e| e.to_string())?;
-        let (lap, _) = crate::sim::simulate_course(&car, x.course, x.opts.mode, None)
-            .map_err(|e| e.to_string())?;
+        let lap =
+            crate::sim::simulate_course(&car, x.course, x.opts.mode).map_err(|e| e.to_string())?;
         let mut o = outcome(&lap, x.c);
         if let Some(same) = same_speed_lap_on(&car, x.course.stations_track(), x.base_lap) {
             o.same_speed = Some(same.balance_norm_deg());
@@ -1167,7 +1167,7 @@ pub fn diagnose_to(
     })?;
     let car = spec.build()?;
     let course = crate::sim::Course::new(track, opts.step_m)?;
-    let (base_lap, _) = crate::sim::simulate_course(&car, &course, opts.mode, None)?;
+    let base_lap = crate::sim::simulate_course(&car, &course, opts.mode)?;
     diagnose_on(spec, &car, &base_lap, &course, c, opts, target)
 }
 
@@ -1241,9 +1241,7 @@ pub fn diagnose_with_baseline_to(
 }
 
 /// [`diagnose_with_baseline_to`] on a prepared course (built once for
-/// every remedy's lap and same-speed balance). The remedies' laps are
-/// solved cold: warm-started from the baseline they move by up to 1.2e-5
-/// of the lap time (see `sim::WarmStart`).
+/// every remedy's lap and same-speed balance).
 #[allow(clippy::too_many_arguments)]
 fn diagnose_on(
     spec: &CarSpec,

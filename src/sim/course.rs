@@ -12,11 +12,6 @@
 use crate::Error;
 use crate::track::Track;
 use crate::vehicle::Conditions;
-use std::sync::atomic::{AtomicU64, Ordering};
-
-/// Source of [`Course::id`]: every course built in the process gets its own.
-static NEXT_ID: AtomicU64 = AtomicU64::new(1);
-
 /// A track resampled at a step, with each station's road conditions and
 /// segment lengths: what the passes read. Build it with [`Course::new`].
 #[derive(Debug, Clone)]
@@ -25,8 +20,6 @@ pub struct Course {
     /// one-lap course, which matches nothing).
     source: Option<Track>,
     step_m: f64,
-    /// Identity for warm starts (clones share it: the content is the same).
-    id: u64,
     pub(super) tr: Track,
     pub(super) conds: Vec<Conditions>,
     /// Length of the segment from station `i` to the next [m] (0 after the
@@ -76,7 +69,6 @@ impl Course {
         Ok(Course {
             source: keep_source.then(|| track.clone()),
             step_m,
-            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             tr,
             conds,
             ds,
@@ -105,10 +97,6 @@ impl Course {
 
     pub fn is_empty(&self) -> bool {
         self.tr.stations.is_empty()
-    }
-
-    pub(super) fn id(&self) -> u64 {
-        self.id
     }
 }
 

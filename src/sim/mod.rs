@@ -25,11 +25,8 @@
 pub mod channels;
 mod course;
 pub mod lap;
-mod warm;
 
 pub use course::{Course, CourseCache};
-pub use warm::WarmStart;
-use warm::{Hinted, Search};
 
 pub use lap::{
     Corner, Direction, Handling, Lap, LapSource, Limit, PhaseBalance, Sample,
@@ -332,22 +329,16 @@ pub fn simulate(car: &Car, track: &Track, opts: &SimOptions) -> Result<Lap, Erro
     Ok(lap)
 }
 
-/// [`simulate`] on a prepared `course` (see [`Course`]), started from
-/// `warm` (see [`Simulator::run_course`]): what a setup step or a remedy
-/// costs when the track is driven again. Returns the lap and its starts
-/// for the next lap. `solve_time_ms` covers building the model and the
-/// lap.
-pub fn simulate_course(
-    car: &Car,
-    course: &Course,
-    mode: SolveMode,
-    warm: Option<&WarmStart>,
-) -> Result<(Lap, WarmStart), Error> {
+/// [`simulate`] on a prepared `course` (see [`Course`]): what a setup
+/// step or a remedy costs when the track is driven again. The lap is bit
+/// for bit [`simulate`]'s on the track the course came from.
+/// `solve_time_ms` covers building the model and the lap.
+pub fn simulate_course(car: &Car, course: &Course, mode: SolveMode) -> Result<Lap, Error> {
     let t0 = std::time::Instant::now();
     let sim = Simulator::new(car, mode);
-    let (mut lap, warm) = sim.run_course(course, warm)?;
+    let mut lap = sim.run_course(course)?;
     lap.solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
-    Ok((lap, warm))
+    Ok(lap)
 }
 
 /// Road conditions part way `f` from `a` to `b` (for sub-steps).
@@ -401,10 +392,10 @@ impl PassState {
         v: f64,
         cond: &Conditions,
         src: &dyn LimitSource,
-        h: &mut Hinted,
+        h: &mut Hints,
     ) -> (f64, Limit) {
         if (self.decel[i].0 - v).abs() > 1e-9 || self.decel[i].0.is_nan() {
-            let (a, l) = h.at(i, Search::Braking, |h| src.decel(v, cond, h));
+            let (a, l) = src.decel(v, cond, h);
             self.decel[i] = (v, a, l);
         }
         (self.decel[i].1, self.decel[i].2)
@@ -475,50 +466,33 @@ impl Simulator {
     ) -> Result<(Lap, SolveStats), Error> {
         let t0 = std::time::Instant::now();
         let course = Course::one_lap(track, step_m)?;
-        let (mut lap, stats, _) = self.solve_course(&course, None, channels)?;
+        let (mut lap, stats) = self.solve_course(&course, channels)?;
         lap.solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
         Ok((lap, stats))
     }
 
     /// One lap of a prepared `course` (built once for any number of laps:
-    /// [`Course::new`], [`CourseCache`]), its searches started from `warm`
-    /// where given: the per-station starts of an earlier lap on the same
-    /// course (a start from another course is ignored). Returns the lap
-    /// and its own starts for the next lap. The lap agrees with a cold one
-    /// (`warm = None`, bit for bit [`Simulator::run`]'s lap) to the
-    /// searches' tolerances. `solve_time_ms` covers the solve.
-    pub fn run_course(
-        &self,
-        course: &Course,
-        warm: Option<&WarmStart>,
-    ) -> Result<(Lap, WarmStart), Error> {
-        let t0 = std::time::Instant::now();
-        let (mut lap, _, warm) = self.solve_course(course, warm, Channels::Full)?;
-        lap.solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
-        Ok((lap, warm))
+    /// [`Course::new`], [`CourseCache`]): bit for bit [`Simulator::run`]'s
+    /// lap of the track and step the course came from. `solve_time_ms`
+    /// covers the solve.
+    pub fn run_course(&self, course: &Course) -> Result<Lap, Error> {
+        self.run_course_counted(course).map(|(lap, _)| lap)
     }
 
     /// [`Simulator::run_course`], also returning what the solve cost.
-    pub fn run_course_counted(
-        &self,
-        course: &Course,
-        warm: Option<&WarmStart>,
-    ) -> Result<(Lap, SolveStats, WarmStart), Error> {
+    pub fn run_course_counted(&self, course: &Course) -> Result<(Lap, SolveStats), Error> {
         let t0 = std::time::Instant::now();
-        let (mut lap, stats, warm) = self.solve_course(course, warm, Channels::Full)?;
+        let (mut lap, stats) = self.solve_course(course, Channels::Full)?;
         lap.solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
-        Ok((lap, stats, warm))
+        Ok((lap, stats))
     }
 
     fn solve_course(
         &self,
         course: &Course,
-        warm: Option<&WarmStart>,
         channels: Channels,
-    ) -> Result<(Lap, SolveStats, WarmStart), Error> {
-        let n = course.len();
-        let prev = Hinted::stations_of(warm, course.id(), n);
-        let mut hints = Hinted::new(n, prev);
+    ) -> Result<(Lap, SolveStats), Error> {
+        let mut hints = Hints::default();
         let lap = match &self.envelope {
             Some(env) => self.solve(
                 course,
@@ -544,12 +518,11 @@ impl Simulator {
                 channels,
             ),
         }?;
-        let (h, warm) = hints.finish(course.id());
         let stats = SolveStats {
-            stations: n,
-            evaluations: h.evaluations,
+            stations: course.len(),
+            evaluations: hints.evaluations,
         };
-        Ok((lap, stats, warm))
+        Ok((lap, stats))
     }
 
     /// One explicit step of `v^2` over `ds` from `v0` with accelerations
@@ -564,7 +537,6 @@ impl Simulator {
     /// strongly on its speed takes `substeps` equal sub-steps with the road
     /// interpolated between the stations (see [`Simulator::substeps`]).
     #[allow(clippy::too_many_arguments)]
-    #[inline]
     fn step(
         v0: f64,
         a1: f64,
@@ -649,7 +621,7 @@ impl Simulator {
 
     /// The forward pass: traction and power limited, capped by the
     /// cornering limit where the forward speed cannot be held coasting.
-    fn forward(&self, c: &Course, src: &dyn LimitSource, h: &mut Hinted) -> PassState {
+    fn forward(&self, c: &Course, src: &dyn LimitSource, h: &mut Hints) -> PassState {
         let n = c.tr.stations.len();
         let nan = (f64::NAN, Limit::None);
         let mut p = PassState {
@@ -660,25 +632,22 @@ impl Simulator {
             decel: vec![(f64::NAN, f64::NAN, Limit::None); n],
             from_back: vec![false; n],
         };
-        let cap = |p: &mut PassState, j: usize, v: f64, h: &mut Hinted| -> f64 {
+        let cap = |p: &mut PassState, j: usize, v: f64, h: &mut Hints| -> f64 {
             if p.vlim[j].0.is_nan() {
-                if h.at(j, Search::Corner, |h| src.coast_ok(v, &c.conds[j], h)) {
+                if src.coast_ok(v, &c.conds[j], h) {
                     p.capped[j] = false;
                     return v;
                 }
-                p.vlim[j] = h.at(j, Search::Corner, |h| {
-                    src.corner_speed(&c.conds[j], Some(v), h)
-                });
+                p.vlim[j] = src.corner_speed(&c.conds[j], Some(v), h);
             }
             p.capped[j] = v >= p.vlim[j].0;
             v.min(p.vlim[j].0)
         };
         let segments = if c.tr.closed { n } else { n - 1 };
-        let advance = |p: &mut PassState, i: usize, j: usize, h: &mut Hinted| -> f64 {
-            let (a1, lim) = h.at(i, Search::Traction, |h| src.accel(p.vf[i], &c.conds[i], h));
+        let advance = |p: &mut PassState, i: usize, j: usize, h: &mut Hints| -> f64 {
+            let (a1, lim) = src.accel(p.vf[i], &c.conds[i], h);
             p.accel[i] = (a1, lim);
-            let mut f =
-                |v: f64, cond: &Conditions| h.at(j, Search::Traction, |h| src.accel(v, cond, h)).0;
+            let mut f = |v: f64, cond: &Conditions| src.accel(v, cond, h).0;
             let v = Self::step(
                 p.vf[i],
                 a1,
@@ -696,9 +665,7 @@ impl Simulator {
             // values repeat (they do from the first capped station on; a
             // circuit of one steady corner converges to its steady speed
             // more slowly, hence more than two laps).
-            p.vlim[0] = h.at(0, Search::Corner, |h| {
-                src.corner_speed(&c.conds[0], None, h)
-            });
+            p.vlim[0] = src.corner_speed(&c.conds[0], None, h);
             p.vf[0] = p.vlim[0].0;
             p.capped[0] = true;
             for step in 0..PERIODIC_LAPS * n {
@@ -716,9 +683,7 @@ impl Simulator {
                 p.vf[i + 1] = advance(&mut p, i, i + 1, h);
             }
             let last = n - 1;
-            p.accel[last] = h.at(last, Search::Traction, |h| {
-                src.accel(p.vf[last], &c.conds[last], h)
-            });
+            p.accel[last] = src.accel(p.vf[last], &c.conds[last], h);
         }
         p
     }
@@ -730,20 +695,21 @@ impl Simulator {
         c: &Course,
         src: &dyn LimitSource,
         p: &mut PassState,
-        h: &mut Hinted,
+        h: &mut Hints,
     ) -> Vec<f64> {
         let n = c.tr.stations.len();
         let mut w = p.vf.clone();
         // True where the road itself cannot speed the car up (resistance
         // at rest >= 0: no steep downhill), so braking never raises the
-        // speed backwards less than coasting.
+        // speed backwards less than coasting (per car: a course serves
+        // any car).
         let resists: Vec<bool> = c
             .conds
             .iter()
             .map(|cd| self.model.resistance_n(0.0, cd) >= 0.0)
             .collect();
         // The speed at `i` from which braking reaches `w[j]` at `j`.
-        let retreat = |p: &mut PassState, w: &[f64], i: usize, j: usize, h: &mut Hinted| -> f64 {
+        let retreat = |p: &mut PassState, w: &[f64], i: usize, j: usize, h: &mut Hints| -> f64 {
             // Braking backwards from a speed at or above the forward speed
             // only gives more: nothing to search.
             if w[j] >= p.vf[i] && resists[i] && resists[j] {
@@ -755,12 +721,11 @@ impl Simulator {
             let a1 = if p.decel[j].0 == w[j] {
                 p.decel[j].1
             } else {
-                let (a, l) = h.at(j, Search::Braking, |h| src.decel(w[j], &c.conds[j], h));
+                let (a, l) = src.decel(w[j], &c.conds[j], h);
                 p.decel[j] = (w[j], a, l);
                 a
             };
-            let mut f =
-                |v: f64, cond: &Conditions| h.at(i, Search::Braking, |h| src.decel(v, cond, h)).0;
+            let mut f = |v: f64, cond: &Conditions| src.decel(v, cond, h).0;
             let v = Self::step(
                 w[j],
                 a1,
@@ -821,7 +786,7 @@ impl Simulator {
         c: &Course,
         src: &dyn LimitSource,
         p: &mut PassState,
-        h: &mut Hinted,
+        h: &mut Hints,
     ) -> f64 {
         let ds = c.ds[i];
         let cond = &c.conds[i];
@@ -832,24 +797,23 @@ impl Simulator {
         // Feasibility margin [m^2/s^2]: >= 0 where the secant braking is
         // one the station's own limit allows.
         let margin = |x: f64, a: f64| u_j - x * x - 2.0 * ds * a;
-        let decel = |x: f64, h: &mut Hinted| h.at(i, Search::Braking, |h| src.decel(x, cond, h));
-        let (a_v, l_v) = decel(v, h);
+        let (a_v, l_v) = src.decel(v, cond, h);
         p.decel[i] = (v, a_v, l_v);
         let m_v = margin(v, a_v);
         // A millionth of the step's speed change of slack: rounding.
         if m_v >= -1e-6 * (v * v - u_j) {
             return v;
         }
-        let m_0 = margin(0.0, decel(0.0, h).0);
+        let m_0 = margin(0.0, src.decel(0.0, cond, h).0);
         if m_0 < 0.0 {
             // Not even from rest: the limit cannot be met (no grip); keep
             // the step's speed (and its limit, recorded above).
             return v;
         }
         let (good, _) = crate::vehicle::limits::edge_search(0.0, m_0, v, m_v, 1e-9 * v, |x| {
-            margin(x, decel(x, h).0)
+            margin(x, src.decel(x, cond, h).0)
         });
-        let (a, l) = decel(good, h);
+        let (a, l) = src.decel(good, cond, h);
         p.decel[i] = (good, a, l);
         good
     }
@@ -858,7 +822,7 @@ impl Simulator {
         &self,
         c: &Course,
         src: &dyn LimitSource,
-        h: &mut Hinted,
+        h: &mut Hints,
         channels: Channels,
     ) -> Result<Lap, Error> {
         let tr = &c.tr;
@@ -919,7 +883,7 @@ impl Simulator {
         p: &mut PassState,
         v: &[f64],
         t: &[f64],
-        h: &mut Hinted,
+        h: &mut Hints,
         kind: Channels,
     ) -> Vec<Sample> {
         let n = c.tr.stations.len();
@@ -947,7 +911,7 @@ impl Simulator {
         (v, t): (&[f64], &[f64]),
         i: usize,
         ax: f64,
-        h: &mut Hinted,
+        h: &mut Hints,
     ) -> Sample {
         let m = &self.model;
         let st = &c.tr.stations;
@@ -956,10 +920,10 @@ impl Simulator {
         // The stage holds the gear and effective mass the throttle and
         // brake channels need too.
         let stage = m.stage(v[i], ay, cond);
-        let state = h.at(i, Search::Channels, |h| m.evaluate_staged(&stage, ax, h));
+        let state = m.evaluate_staged(&stage, ax, h);
         let at_corner_limit = p.at_corner_limit(i, v[i]);
         let braking = p.braking(i, v[i], ax);
-        let decel = |p: &mut PassState, h: &mut Hinted| p.braking_edge(i, v[i], cond, src, h);
+        let decel = |p: &mut PassState, h: &mut Hints| p.braking_edge(i, v[i], cond, src, h);
         // The passes say what bounds the speed here (the cornering
         // limit, braking, the tyres' traction, the engine); which axle
         // is at its limit is read from the station's own state (the
@@ -989,9 +953,7 @@ impl Simulator {
                 other => other,
             }
         };
-        let bal = h.at(i, Search::Channels, |h| {
-            m.balance_hinted(&state, cond, ay, h)
-        });
+        let bal = m.balance_hinted(&state, cond, ay, h);
         let drive = stage.drive;
         let need = state.fx_total_n;
         // A station at its coasting limit needs no tyre force beyond the
@@ -1047,7 +1009,7 @@ impl Simulator {
         (v, t): (&[f64], &[f64]),
         i: usize,
         ax: f64,
-        h: &mut Hinted,
+        h: &mut Hints,
     ) -> Sample {
         let m = &self.model;
         let st = &c.tr.stations;

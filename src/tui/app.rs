@@ -871,14 +871,12 @@ impl App {
     pub fn resimulate(&mut self, spec: CarSpec) -> Result<(), String> {
         let car = spec.build().map_err(|e| e.to_string())?;
         let t0 = Instant::now();
-        // The course is reused while the track and step stay. The lap is
-        // solved cold: a warm start saves nothing here and can move a lap
-        // (see `sim::WarmStart`).
+        // The course is reused while the track and step stay.
         let course = self
             .course
             .get(&self.track, self.sim_opts.step_m)
             .map_err(|e| e.to_string())?;
-        let (lap, _) = crate::sim::simulate_course(&car, course, self.sim_opts.mode, None)
+        let lap = crate::sim::simulate_course(&car, course, self.sim_opts.mode)
             .map_err(|e| e.to_string())?;
         self.stats.record_resim(t0.elapsed());
         let s = self.lap.samples.get(self.idx).map_or(0.0, |x| x.s_m);

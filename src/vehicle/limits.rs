@@ -94,7 +94,6 @@ const MAX_ITER: usize = 80;
 /// bisection's worst case, so the bracket always shrinks, never slower
 /// than bisection, and superlinearly on a smooth margin. Returns the
 /// feasible end and the final bracket's slope.
-#[inline]
 pub fn edge_search(
     mut good: f64,
     mut f_good: f64,
@@ -161,7 +160,6 @@ pub fn edge_search(
 /// `None` when no sign change lies in `[lo, hi]` in the search's direction
 /// within 12 steps; the caller then brackets from scratch. Returns the edge
 /// and the last slope.
-#[inline]
 fn secant_edge(
     x0: f64,
     slope: f64,
