@@ -23,7 +23,10 @@
 //! stable (see [`Simulator::substeps`]).
 
 pub mod channels;
+mod course;
 pub mod lap;
+
+pub use course::{Course, CourseCache};
 
 pub use lap::{
     Corner, Direction, Handling, Lap, LapSource, Limit, PhaseBalance, Sample,
@@ -326,48 +329,16 @@ pub fn simulate(car: &Car, track: &Track, opts: &SimOptions) -> Result<Lap, Erro
     Ok(lap)
 }
 
-/// A track prepared for the solver: stations at the step, their road
-/// conditions and segment lengths.
-struct Course {
-    tr: Track,
-    conds: Vec<Conditions>,
-    /// Length of the segment from station `i` to the next [m] (0 after the
-    /// last station of an open course).
-    ds: Vec<f64>,
-    /// True where the road itself cannot speed the car up (resistance at
-    /// rest >= 0: no steep downhill), so braking never raises the speed
-    /// backwards less than coasting.
-    resists: Vec<bool>,
-}
-
-impl Course {
-    fn new(track: &Track, step_m: f64, model: &VehicleModel) -> Course {
-        let tr = track.resampled(step_m);
-        let st = &tr.stations;
-        let n = st.len();
-        let conds: Vec<Conditions> = st.iter().map(Conditions::at).collect();
-        let ds = (0..n)
-            .map(|i| {
-                if i + 1 < n {
-                    st[i + 1].s_m - st[i].s_m
-                } else if tr.closed {
-                    tr.length_m - st[i].s_m
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        let resists = conds
-            .iter()
-            .map(|c| model.resistance_n(0.0, c) >= 0.0)
-            .collect();
-        Course {
-            tr,
-            conds,
-            ds,
-            resists,
-        }
-    }
+/// [`simulate`] on a prepared `course` (see [`Course`]): what a setup
+/// step or a remedy costs when the track is driven again. The lap is bit
+/// for bit [`simulate`]'s on the track the course came from.
+/// `solve_time_ms` covers building the model and the lap.
+pub fn simulate_course(car: &Car, course: &Course, mode: SolveMode) -> Result<Lap, Error> {
+    let t0 = std::time::Instant::now();
+    let sim = Simulator::new(car, mode);
+    let mut lap = sim.run_course(course)?;
+    lap.solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(lap)
 }
 
 /// Road conditions part way `f` from `a` to `b` (for sub-steps).
@@ -493,21 +464,38 @@ impl Simulator {
         step_m: f64,
         channels: Channels,
     ) -> Result<(Lap, SolveStats), Error> {
-        // Bounded work: refuse more than `MAX_STATIONS` stations before
-        // resampling allocates them.
-        crate::track::checks::check_station_count("--step-m", "value", track.length_m, step_m)?;
         let t0 = std::time::Instant::now();
-        let course = Course::new(track, step_m, &self.model);
-        if course.tr.stations.len() < 2 {
-            return Err(Error::Sim(format!(
-                "{}: track has fewer than 2 stations",
-                track.source
-            )));
-        }
+        let course = Course::one_lap(track, step_m)?;
+        let (mut lap, stats) = self.solve_course(&course, channels)?;
+        lap.solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
+        Ok((lap, stats))
+    }
+
+    /// One lap of a prepared `course` (built once for any number of laps:
+    /// [`Course::new`], [`CourseCache`]): bit for bit [`Simulator::run`]'s
+    /// lap of the track and step the course came from. `solve_time_ms`
+    /// covers the solve.
+    pub fn run_course(&self, course: &Course) -> Result<Lap, Error> {
+        self.run_course_counted(course).map(|(lap, _)| lap)
+    }
+
+    /// [`Simulator::run_course`], also returning what the solve cost.
+    pub fn run_course_counted(&self, course: &Course) -> Result<(Lap, SolveStats), Error> {
+        let t0 = std::time::Instant::now();
+        let (mut lap, stats) = self.solve_course(course, Channels::Full)?;
+        lap.solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
+        Ok((lap, stats))
+    }
+
+    fn solve_course(
+        &self,
+        course: &Course,
+        channels: Channels,
+    ) -> Result<(Lap, SolveStats), Error> {
         let mut hints = Hints::default();
-        let mut lap = match &self.envelope {
+        let lap = match &self.envelope {
             Some(env) => self.solve(
-                &course,
+                course,
                 &Table {
                     model: &self.model,
                     env,
@@ -521,7 +509,7 @@ impl Simulator {
                 channels,
             ),
             None => self.solve(
-                &course,
+                course,
                 &Exact {
                     model: &self.model,
                     top: self.top_speed_mps,
@@ -530,9 +518,8 @@ impl Simulator {
                 channels,
             ),
         }?;
-        lap.solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
         let stats = SolveStats {
-            stations: course.tr.stations.len(),
+            stations: course.len(),
             evaluations: hints.evaluations,
         };
         Ok((lap, stats))
@@ -712,11 +699,20 @@ impl Simulator {
     ) -> Vec<f64> {
         let n = c.tr.stations.len();
         let mut w = p.vf.clone();
+        // True where the road itself cannot speed the car up (resistance
+        // at rest >= 0: no steep downhill), so braking never raises the
+        // speed backwards less than coasting (per car: a course serves
+        // any car).
+        let resists: Vec<bool> = c
+            .conds
+            .iter()
+            .map(|cd| self.model.resistance_n(0.0, cd) >= 0.0)
+            .collect();
         // The speed at `i` from which braking reaches `w[j]` at `j`.
         let retreat = |p: &mut PassState, w: &[f64], i: usize, j: usize, h: &mut Hints| -> f64 {
             // Braking backwards from a speed at or above the forward speed
             // only gives more: nothing to search.
-            if w[j] >= p.vf[i] && c.resists[i] && c.resists[j] {
+            if w[j] >= p.vf[i] && resists[i] && resists[j] {
                 p.from_back[i] = false;
                 return p.vf[i];
             }
