@@ -247,12 +247,13 @@ fn common(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
     let ev = index_at(samples, plan.event_s).min(n - 1);
     // sqrt rather than hypot: no overflow is possible here, and it is a
     // fifth of the cost over ten thousand samples.
-    let speed = |s: &Sample| (s.vx_mps * s.vx_mps + s.vy_mps * s.vy_mps).sqrt();
+    let speed2 = |s: &Sample| s.vx_mps * s.vx_mps + s.vy_mps * s.vy_mps;
+    let speed = |s: &Sample| speed2(s).sqrt();
     let lag = ((0.01 / h).round() as usize).max(1);
     let jerk = ev.max(lag)..n.saturating_sub(lag);
     let mut deviation = Deviations::new(plan, samples);
     let (mut err2, mut err_max, mut dev_max, mut dev_last) = (0.0, 0.0f64, 0.0f64, 0.0);
-    let (mut min_speed, mut peak_jerk) = (f64::INFINITY, 0.0f64);
+    let (mut min_speed2, mut peak_jerk) = (f64::INFINITY, 0.0f64);
     let (mut ay_max, mut beta_max, mut r_max) = (0.0f64, 0.0f64, 0.0f64);
     let (mut tyre_power, mut esp) = (0.0, 0usize);
     for (i, s) in samples.iter().enumerate() {
@@ -263,11 +264,9 @@ fn common(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
             err2 += e * e;
             err_max = max_of(err_max, e.abs());
             dev_max = max_of(dev_max, dev.abs());
-            min_speed = min_of(min_speed, speed(s));
-        }
-        if jerk.contains(&i) {
-            let (a, b) = (&samples[i - lag], &samples[i + lag]);
-            peak_jerk = max_of(peak_jerk, (b.ax_mps2 - a.ax_mps2).abs() / (b.t_s - a.t_s));
+            // The smallest square: sqrt is monotone, so its root (taken
+            // once, below) is the smallest speed, to the bit.
+            min_speed2 = min_of(min_speed2, speed2(s));
         }
         ay_max = max_of(ay_max, s.ay_mps2.abs());
         // In radians, converted once: the conversion is a multiplication
@@ -277,6 +276,16 @@ fn common(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
         r_max = max_of(r_max, s.yaw_rate_rad_s.abs());
         tyre_power += s.tyre_power_w;
         esp += usize::from(s.esp_active);
+    }
+    let min_speed = min_speed2.sqrt();
+    // The jerk over its own range in a pass of its own (the samples `lag`
+    // behind and ahead zipped: no range test or bounds check per sample).
+    if jerk.start < jerk.end {
+        let behind = &samples[jerk.start - lag..jerk.end - lag];
+        let ahead = &samples[jerk.start + lag..jerk.end + lag];
+        for (a, b) in behind.iter().zip(ahead) {
+            peak_jerk = max_of(peak_jerk, (b.ax_mps2 - a.ax_mps2).abs() / (b.t_s - a.t_s));
+        }
     }
     Metrics {
         entry_speed_kph: speed(&samples[ev]) * KPH,

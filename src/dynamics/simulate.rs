@@ -487,6 +487,16 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
     // The previous step's derivative and wheel spins (CNAB2's history).
     let mut history: Option<(State, [f64; 4])> = None;
     let mut regime = input_regime(plan, 0.0);
+    // Without a throttle lift or a freeze the regime never changes: the
+    // test per step is skipped.
+    let switches = plan.throttle_off_at_s.is_some()
+        || matches!(
+            plan.steer,
+            SteerSource::Driver {
+                freeze_at_s: Some(_),
+                ..
+            }
+        );
     // The step's evaluation, written in place (no copies of the outputs).
     let mut e = Eval::default();
     for k in 0..=n {
@@ -501,10 +511,12 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
                 history = None;
             }
         }
-        let now = input_regime(plan, t);
-        if now != regime {
-            regime = now;
-            history = None;
+        if switches {
+            let now = input_regime(plan, t);
+            if now != regime {
+                regime = now;
+                history = None;
+            }
         }
         samples.push(sample(p, plan, t, &s, &e, &u, ctrl.held.esp_braking));
         if DETAIL {
@@ -517,7 +529,6 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
         if k == n {
             break;
         }
-        let held = ctrl.held;
         let (rates, lsd) = two_track::wheel_rates_with(p, &s, &u, &e, lanes);
         let fast = h * lsd > CNAB2_MAX_H_LSD || rates.iter().any(|&l| h * l > CNAB2_MAX_H_TYRE);
         let omega = s.omega;
@@ -526,6 +537,7 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
                 s = cnab2_step(&s, &k1, f_prev, omega_prev, &rates, h);
             }
             _ => {
+                let held = ctrl.held;
                 let lambda = two_track::wheel_mode_rate(p, &s, &u, &e);
                 let sub = ((h * lambda / 2.0).ceil() as usize).clamp(1, 64);
                 if sub == 1 {
