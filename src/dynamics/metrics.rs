@@ -24,6 +24,7 @@
 //! positive eigenvalue).
 
 use super::course::{Path, gate_excess};
+use super::lanes::{Four, Lanes, Portable};
 use super::manoeuvre::{Kind, Plan, Profile, SteerSource};
 use super::params::{Params, eigen2};
 use super::simulate::Sample;
@@ -202,7 +203,7 @@ fn mean(samples: &[Sample], f: impl Fn(&Sample) -> f64) -> f64 {
 
 /// All metrics of a run.
 pub fn compute(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
-    compute_inline(p, plan, samples)
+    compute_inline(Portable, p, plan, samples)
 }
 
 /// [`compute`] inlined where it is called, with its per-sample passes
@@ -210,14 +211,19 @@ pub fn compute(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
 /// compiles them for AVX2 as well (the same operations, so the same bits;
 /// the loop's test compares the metrics of both copies).
 #[inline(always)]
-pub(super) fn compute_inline(p: &Params, plan: &Plan, samples: &[Sample]) -> Metrics {
+pub(super) fn compute_inline<L: Lanes>(
+    l: L,
+    p: &Params,
+    plan: &Plan,
+    samples: &[Sample],
+) -> Metrics {
     let mut m = common(p, plan, samples);
     let completed = samples
         .last()
         .is_some_and(|s| s.t_s >= plan.duration_s - 1e-6);
     match plan.kind {
         Kind::StepSteer if completed => m.step = Some(step(p, plan, samples)),
-        Kind::Sine => m.sine = sine(plan, samples),
+        Kind::Sine => m.sine = sine(l, plan, samples),
         Kind::SineWithDwell => m.dwell = dwell(p, plan, samples),
         Kind::LaneChange | Kind::DoubleLaneChange => m.lanes = Some(lanes(p, plan, samples)),
         Kind::Circle => m.circle = Some(circle(p, plan, samples)),
@@ -525,16 +531,22 @@ pub fn identify_mode(samples: &[Sample], from: usize, vy_ss: f64, r_ss: f64) -> 
 /// rotation adds a few ulps of rounding, so the basis stays within about
 /// 1e-13 of the exact one (tested), six orders below the metrics' digits,
 /// for one sine per 64 samples instead of one per sample.
+///
+/// The `N <= 4` signals are accumulated in the lanes of `l` (each lane
+/// the same sums in the same order as a scalar accumulator), and the
+/// samples in `[t0, t1)` found by bisection (the times increase).
 #[inline(always)]
-fn fourier<const N: usize>(
+fn fourier<const N: usize, L: Lanes>(
+    l: L,
     samples: &[Sample],
     t0: f64,
     t1: f64,
     freq: f64,
     f: impl Fn(&Sample) -> [f64; N],
 ) -> [(f64, f64); N] {
+    const { assert!(N <= 4) };
     let w = 2.0 * std::f64::consts::PI * freq;
-    let mut c = [(0.0, 0.0); N];
+    let (mut re, mut im) = (l.splat(0.0), l.splat(0.0));
     let h = match samples {
         [a, b, ..] => b.t_s - a.t_s,
         _ => 0.0,
@@ -542,7 +554,9 @@ fn fourier<const N: usize>(
     // The Cephes sine (a few ulps from the library's, a third of its cost).
     let (sin_h, cos_h) = crate::vehicle::fastmath::sin_cos(w * h);
     let (mut sin, mut cos, mut t_prev, mut since) = (0.0, 1.0, f64::NAN, FOURIER_ANCHOR);
-    for s in samples.iter().filter(|s| s.t_s >= t0 && s.t_s < t1) {
+    let from = samples.partition_point(|s| s.t_s < t0);
+    let to = samples.partition_point(|s| s.t_s < t1).max(from);
+    for s in &samples[from..to] {
         if since >= FOURIER_ANCHOR || (s.t_s - t_prev - h).abs() > 1e-9 * h {
             (sin, cos) = crate::vehicle::fastmath::sin_cos(w * s.t_s);
             since = 0;
@@ -551,12 +565,13 @@ fn fourier<const N: usize>(
         }
         since += 1;
         t_prev = s.t_s;
-        for (ci, v) in c.iter_mut().zip(f(s)) {
-            ci.0 += v * cos;
-            ci.1 -= v * sin;
-        }
+        let v = f(s);
+        let v = l.load(std::array::from_fn(|i| if i < N { v[i] } else { 0.0 }));
+        re = re + v * l.splat(cos);
+        im = im - v * l.splat(sin);
     }
-    c
+    let (re, im) = (re.to_array(), im.to_array());
+    std::array::from_fn(|i| (re[i], im[i]))
 }
 
 /// Samples between fresh sines of the Fourier basis (see [`fourier`]).
@@ -572,7 +587,7 @@ fn gain_phase(x: (f64, f64), y: (f64, f64)) -> (f64, f64) {
 }
 
 #[inline(always)]
-fn sine(plan: &Plan, samples: &[Sample]) -> Option<SineMetrics> {
+fn sine<L: Lanes>(l: L, plan: &Plan, samples: &[Sample]) -> Option<SineMetrics> {
     let f = plan.frequency_hz;
     let period = 1.0 / f;
     let t0 = plan.event_s + period;
@@ -582,7 +597,7 @@ fn sine(plan: &Plan, samples: &[Sample]) -> Option<SineMetrics> {
         return None;
     }
     let t1 = t0 + periods * period;
-    let [x, yaw, ay] = fourier(samples, t0, t1, f, |s| {
+    let [x, yaw, ay] = fourier(l, samples, t0, t1, f, |s| {
         [s.steer_rad, s.yaw_rate_rad_s, s.ay_mps2]
     });
     let (yg, yl) = gain_phase(x, yaw);
@@ -850,7 +865,7 @@ mod tests {
                     }
                 })
                 .collect();
-            let [got] = fourier(&samples, 1.0, 9.0, freq, |s| [s.yaw_rate_rad_s]);
+            let [got] = fourier(Portable, &samples, 1.0, 9.0, freq, |s| [s.yaw_rate_rad_s]);
             let (mut re, mut im) = (0.0, 0.0);
             for s in samples.iter().filter(|s| s.t_s >= 1.0 && s.t_s < 9.0) {
                 re += s.yaw_rate_rad_s * (w * s.t_s).cos();

@@ -559,7 +559,7 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
         }
         clamp_wheels(&mut s);
     }
-    let metrics = super::metrics::compute_inline(p, plan, &samples);
+    let metrics = super::metrics::compute_inline(lanes, p, plan, &samples);
     Run {
         plan: plan.clone(),
         samples,
