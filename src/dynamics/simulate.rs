@@ -167,11 +167,12 @@ impl SinCosCache {
         }
     }
 
-    /// Compute and remember `(sin a, cos a)`: out of line (rare), so
-    /// that the rotation above stays small enough to be inlined where it
-    /// is called through a closure.
+    /// Compute and remember `(sin a, cos a)`: marked cold (taken about
+    /// every other step by a 1 Hz phase), but inlined into the time loop,
+    /// where a call would make every live vector register be saved
+    /// around it.
     #[cold]
-    #[inline(never)]
+    #[inline(always)]
     fn refresh(&self, a: f64) -> (f64, f64) {
         let (s, c) = crate::vehicle::fastmath::sin_cos(a);
         self.0.set((a, s, c));
