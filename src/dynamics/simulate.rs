@@ -167,11 +167,12 @@ impl SinCosCache {
         }
     }
 
-    /// Compute and remember `(sin a, cos a)`: out of line (rare), so
-    /// that the rotation above stays small enough to be inlined where it
-    /// is called through a closure.
+    /// Compute and remember `(sin a, cos a)`: marked cold (taken about
+    /// every other step by a 1 Hz phase), but inlined into the time loop,
+    /// where a call would make every live vector register be saved
+    /// around it.
     #[cold]
-    #[inline(never)]
+    #[inline(always)]
     fn refresh(&self, a: f64) -> (f64, f64) {
         let (s, c) = crate::vehicle::fastmath::sin_cos(a);
         self.0.set((a, s, c));
@@ -487,6 +488,16 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
     // The previous step's derivative and wheel spins (CNAB2's history).
     let mut history: Option<(State, [f64; 4])> = None;
     let mut regime = input_regime(plan, 0.0);
+    // Without a throttle lift or a freeze the regime never changes: the
+    // test per step is skipped.
+    let switches = plan.throttle_off_at_s.is_some()
+        || matches!(
+            plan.steer,
+            SteerSource::Driver {
+                freeze_at_s: Some(_),
+                ..
+            }
+        );
     // The step's evaluation, written in place (no copies of the outputs).
     let mut e = Eval::default();
     for k in 0..=n {
@@ -501,10 +512,12 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
                 history = None;
             }
         }
-        let now = input_regime(plan, t);
-        if now != regime {
-            regime = now;
-            history = None;
+        if switches {
+            let now = input_regime(plan, t);
+            if now != regime {
+                regime = now;
+                history = None;
+            }
         }
         samples.push(sample(p, plan, t, &s, &e, &u, ctrl.held.esp_braking));
         if DETAIL {
@@ -517,7 +530,6 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
         if k == n {
             break;
         }
-        let held = ctrl.held;
         let (rates, lsd) = two_track::wheel_rates_with(p, &s, &u, &e, lanes);
         let fast = h * lsd > CNAB2_MAX_H_LSD || rates.iter().any(|&l| h * l > CNAB2_MAX_H_TYRE);
         let omega = s.omega;
@@ -526,6 +538,7 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
                 s = cnab2_step(&s, &k1, f_prev, omega_prev, &rates, h);
             }
             _ => {
+                let held = ctrl.held;
                 let lambda = two_track::wheel_mode_rate(p, &s, &u, &e);
                 let sub = ((h * lambda / 2.0).ceil() as usize).clamp(1, 64);
                 if sub == 1 {
@@ -547,7 +560,7 @@ fn run_plan_body<const DETAIL: bool, const FULL: bool, L: Lanes>(
         }
         clamp_wheels(&mut s);
     }
-    let metrics = super::metrics::compute_inline(p, plan, &samples);
+    let metrics = super::metrics::compute_inline(lanes, p, plan, &samples);
     Run {
         plan: plan.clone(),
         samples,
