@@ -254,6 +254,15 @@ mod avx2 {
         }
     }
 
+    /// `then` in the lanes where `a CMP b` (an `_CMP_*` predicate), else
+    /// `otherwise`.
+    #[inline(always)]
+    fn select_cmp<const CMP: i32>(a: A4, b: A4, then: A4, otherwise: A4) -> A4 {
+        // SAFETY: an `A4` exists only where an `Avx2` did (AVX2 present).
+        // The blend takes `then` where the mask is set.
+        A4(unsafe { _mm256_blendv_pd(otherwise.0, then.0, _mm256_cmp_pd::<CMP>(a.0, b.0)) })
+    }
+
     macro_rules! a4_binop {
         ($tr:ident, $f:ident, $intr:ident) => {
             impl $tr for A4 {
@@ -319,25 +328,11 @@ mod avx2 {
         }
         #[inline(always)]
         fn select_le(self, b: A4, then: A4, otherwise: A4) -> A4 {
-            // SAFETY: AVX2 present. The blend takes `then` where the mask is set.
-            A4(unsafe {
-                _mm256_blendv_pd(
-                    otherwise.0,
-                    then.0,
-                    _mm256_cmp_pd::<_CMP_LE_OQ>(self.0, b.0),
-                )
-            })
+            select_cmp::<_CMP_LE_OQ>(self, b, then, otherwise)
         }
         #[inline(always)]
         fn select_lt(self, b: A4, then: A4, otherwise: A4) -> A4 {
-            // SAFETY: AVX2 present.
-            A4(unsafe {
-                _mm256_blendv_pd(
-                    otherwise.0,
-                    then.0,
-                    _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, b.0),
-                )
-            })
+            select_cmp::<_CMP_LT_OQ>(self, b, then, otherwise)
         }
         #[inline(always)]
         fn trunc_index(self) -> ([usize; 4], A4) {

@@ -248,12 +248,12 @@ impl LimitSource for Table<'_> {
             let (need, scale) = self.demand(v, cond);
             self.env.ay_max(v).0 * scale - need
         };
-        if cond.curvature_per_m == 0.0 && cond.banking_rad == 0.0 {
+        // From here the road is unbanked (`holds`).
+        if cond.curvature_per_m == 0.0 {
             return (self.top, Limit::TopSpeed);
         }
         // A flat road of unit grip is the table itself: solve exactly.
-        if cond.banking_rad == 0.0 && cond.grip == 1.0 && cond.gravity_normal_mps2 == crate::G_MPS2
-        {
+        if cond.grip == 1.0 && cond.gravity_normal_mps2 == crate::G_MPS2 {
             return match self
                 .env
                 .corner_speed_flat(cond.curvature_per_m.abs(), self.top)
