@@ -106,6 +106,49 @@ impl LateralCurve {
     }
 }
 
+/// [`LateralCurve::eval2`] of an axle's two curves at one slip angle, the
+/// arctangents and sines of both computed as pairs
+/// ([`fastmath::atan2x`], [`fastmath::sin_cos2x`]): lane by lane the
+/// scalar code's operations, so the same bits, at about half the cost of
+/// two scalar evaluations (the searches spend most of a lap here).
+#[inline(always)]
+fn eval2_pair(c: [&LateralCurve; 2], alpha: f64) -> [(f64, f64, f64); 2] {
+    let u = [c[0].b * alpha, c[1].b * alpha];
+    let curved = c[0].e != 0.0 || c[1].e != 0.0;
+    let at_u = if curved {
+        fastmath::atan2x(u)
+    } else {
+        [0.0; 2]
+    };
+    let lane = |k: usize| {
+        let (b, e, u) = (c[k].b, c[k].e, u[k]);
+        if e == 0.0 {
+            (u, b, 0.0)
+        } else {
+            let iu = 1.0 / (1.0 + u * u);
+            (
+                u - e * (u - at_u[k]),
+                b * (1.0 - e + e * iu),
+                -2.0 * b * b * e * u * iu * iu,
+            )
+        }
+    };
+    let (l0, l1) = (lane(0), lane(1));
+    let psi = [l0.0, l1.0];
+    let at_psi = fastmath::atan2x(psi);
+    let phi = [c[0].c * at_psi[0], c[1].c * at_psi[1]];
+    let (sin, cos) = fastmath::sin_cos2x(phi);
+    let out = |k: usize, (psi, dpsi, d2psi): (f64, f64, f64)| {
+        let cu = c[k];
+        let inv = 1.0 / (1.0 + psi * psi);
+        let dphi = cu.c * dpsi * inv;
+        let d2phi = cu.c * inv * (d2psi - 2.0 * psi * dpsi * dpsi * inv);
+        let (f, dc) = (cu.d * sin[k], cu.d * cos[k]);
+        (f, dc * dphi, dc * d2phi - f * dphi * dphi)
+    };
+    [out(0, l0), out(1, l1)]
+}
+
 /// The peak of an axle's lateral force: force [N], slip angle [rad], and
 /// the curvature `-d2F/dalpha2` there [N/rad^2] (0 when not known).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -149,6 +192,10 @@ impl AxleCurves {
 
     #[inline]
     fn sum2(&self, alpha: f64) -> (f64, f64, f64) {
+        if let [Some(c0), Some(c1)] = &self.0 {
+            let [(f0, g0, h0), (f1, g1, h1)] = eval2_pair([c0, c1], alpha);
+            return (0.0 + f0 + f1, 0.0 + g0 + g1, 0.0 + h0 + h1);
+        }
         let mut out = (0.0, 0.0, 0.0);
         for c in self.0.iter().flatten() {
             let (f, d1, d2) = c.eval2(alpha);
@@ -206,8 +253,7 @@ impl AxleCurves {
         // The sum of the two curves, added as `sum2` adds them (from 0, in
         // order: the same bits) without going through the options.
         let sum2 = |a: f64| {
-            let (f0, g0, h0) = c0.eval2(a);
-            let (f1, g1, h1) = c1.eval2(a);
+            let [(f0, g0, h0), (f1, g1, h1)] = eval2_pair([&c0, &c1], a);
             (0.0 + f0 + f1, 0.0 + g0 + g1, 0.0 + h0 + h1)
         };
         let mut best = Capacity::default();
@@ -286,8 +332,7 @@ impl AxleCurves {
         for _ in 0..60 {
             let (mut f, mut d, mut d2) = (-fy, 0.0, 0.0);
             if let [Some(c0), Some(c1)] = &self.0 {
-                let (f0, g0, h0) = c0.eval2(a);
-                let (f1, g1, h1) = c1.eval2(a);
+                let [(f0, g0, h0), (f1, g1, h1)] = eval2_pair([c0, c1], a);
                 (f, d, d2) = (f + f0 + f1, d + g0 + g1, d2 + h0 + h1);
             } else {
                 for c in self.0.iter().flatten() {
