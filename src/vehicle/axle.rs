@@ -158,6 +158,16 @@ pub struct Capacity {
     pub curvature: f64,
 }
 
+/// Step of the slip-angle solve, relative to the capacity's slip angle,
+/// below which it stops. Halley's error after a step `s` is about
+/// `K s^3`, `K = |F''^2/(4F'^2) - F'''/(6F')|`: of order `1/alpha^2` on the
+/// curve's straight part and about `60/alpha^2` at 99.9 % of the capacity
+/// (`F'` falls as the peak nears), so a step of 1e-5 leaves an error below
+/// 1e-13 of the slip angle there. From a neighbouring station's slip angle
+/// (1e-2 to 1e-3 away) the solve then stops after two evaluations; with
+/// 1e-7 it needed three (2.7 a solve on Spa).
+const SLIP_TOL: f64 = 1e-5;
+
 /// The two tyres of an axle at one load case.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AxleCurves(pub [Option<LateralCurve>; 2]);
@@ -298,9 +308,9 @@ impl AxleCurves {
 
     /// Slip angle at which the axle gives `fy` on the rising branch of its
     /// curve: Halley's method on `F_in + F_out - fy`, kept inside
-    /// `[0, alpha_cap]` by bisection, until a step is below 1e-7 of
-    /// `alpha_cap` (a slip-angle error near 1e-14 of it, independent of the
-    /// start). It starts from `hint` (a neighbouring
+    /// `[0, alpha_cap]` by bisection, until a step is below [`SLIP_TOL`] of
+    /// `alpha_cap` (a slip-angle error below 1e-13 of it up to 99.9 % of
+    /// the capacity, independent of the start in every printed digit). It starts from `hint` (a neighbouring
     /// station's slip angle) when that lies inside, else near the peak from
     /// the quadratic model `F = F_cap - k (alpha_cap - alpha)^2 / 2` (`k`
     /// from the capacity search), lower down from the slope at zero slip
@@ -360,13 +370,12 @@ impl AxleCurves {
             if !(next > lo && next < hi) {
                 next = 0.5 * (lo + hi);
             }
-            // Halley's error after a step is of order step^3 / alpha_cap^2
-            // away from the peak: a step below 1e-7 alpha_cap leaves an error
-            // far below 1e-14 alpha_cap, so take it unevaluated. No stop on a small force residual: near the peak
-            // the slope is small and a small residual can still be a large
-            // slip-angle error, which would make the answer depend on the
-            // starting point (a warm start from the neighbouring station).
-            if f == 0.0 || (next - a).abs() <= 1e-7 * alpha_cap {
+            // Take the last step unevaluated (see `SLIP_TOL`). No stop on a
+            // small force residual: near the peak the slope is small and a
+            // small residual can still be a large slip-angle error, which
+            // would make the answer depend on the starting point (a warm
+            // start from the neighbouring station).
+            if f == 0.0 || (next - a).abs() <= SLIP_TOL * alpha_cap {
                 return if f == 0.0 { a } else { next };
             }
             a = next;
