@@ -48,6 +48,10 @@ pub struct Tyre {
     pub mu_x: f64,
     pub mu_y: f64,
     pub load_sensitivity_per_n: f64,
+    /// Load sensitivity of the longitudinal friction [1/N],
+    /// `load_sensitivity_per_n * mu_x / mu_y` (see [`Tyre::mu_x_at`]),
+    /// folded once instead of at every load case.
+    pub load_sensitivity_x_per_n: f64,
     pub c_alpha: [f64; 2],
     pub c_kappa: [f64; 2],
     pub shape_y: f64,
@@ -75,11 +79,14 @@ impl TyreParams {
         let dp = pressure_bar - self.optimum_pressure_bar;
         let grip = (1.0 - self.pressure_sensitivity_per_bar2 * dp * dp).max(0.05);
         let stiff = (1.0 + self.pressure_stiffness_per_bar * dp).max(0.05);
+        let (mu_x, mu_y) = (self.mu_x * grip, self.mu_y * grip);
+        let load_sensitivity_per_n = self.load_sensitivity_per_n * grip;
         Tyre {
             nominal_load_n: self.nominal_load_n,
-            mu_x: self.mu_x * grip,
-            mu_y: self.mu_y * grip,
-            load_sensitivity_per_n: self.load_sensitivity_per_n * grip,
+            mu_x,
+            mu_y,
+            load_sensitivity_per_n,
+            load_sensitivity_x_per_n: load_sensitivity_per_n * mu_x / mu_y,
             c_alpha: [
                 self.cornering_stiffness_per_rad[0] * stiff,
                 self.cornering_stiffness_per_rad[1] * stiff,
@@ -138,32 +145,54 @@ pub fn magic_formula_peak_slip(b: f64, c: f64, e: f64) -> f64 {
     u.max(1e-6) / b
 }
 
+/// `x.max(floor)` for a floor that is a number (never NaN), as one
+/// `maxsd`: `f64::max` must also return `x` for a NaN floor, which costs a
+/// NaN test and a blend (five instructions) at every one of the load
+/// cases' friction and stiffness floors. The same value for every `x`
+/// (a NaN `x` gives the floor) when the floor is not NaN and not zero;
+/// the floors here are positive fractions of validated coefficients.
+#[inline(always)]
+fn floored(x: f64, floor: f64) -> f64 {
+    if x > floor { x } else { floor }
+}
+
 impl Tyre {
     /// Load-sensitive friction `mu(Fz) = mu + s*(Fz - Fz0)`, floored at 10 % of `mu`
     /// so that an extreme load never gives negative grip.
     #[inline]
     pub fn mu_y_at(&self, fz: f64) -> f64 {
-        (self.mu_y + self.load_sensitivity_per_n * (fz - self.nominal_load_n)).max(0.1 * self.mu_y)
+        floored(
+            self.mu_y + self.load_sensitivity_per_n * (fz - self.nominal_load_n),
+            0.1 * self.mu_y,
+        )
     }
 
     /// As [`Tyre::mu_y_at`] for the longitudinal direction (same sensitivity,
-    /// scaled by `mu_x/mu_y`).
+    /// scaled by `mu_x/mu_y`: [`Tyre::load_sensitivity_x_per_n`]).
     #[inline]
     pub fn mu_x_at(&self, fz: f64) -> f64 {
-        let s = self.load_sensitivity_per_n * self.mu_x / self.mu_y;
-        (self.mu_x + s * (fz - self.nominal_load_n)).max(0.1 * self.mu_x)
+        floored(
+            self.mu_x + self.load_sensitivity_x_per_n * (fz - self.nominal_load_n),
+            0.1 * self.mu_x,
+        )
     }
 
     /// Cornering stiffness `C(Fz) = c0*Fz + c1*Fz^2` [N/rad], floored at 1 % of the linear term.
     #[inline]
     pub fn cornering_stiffness(&self, fz: f64) -> f64 {
-        (self.c_alpha[0] * fz + self.c_alpha[1] * fz * fz).max(0.01 * self.c_alpha[0] * fz.max(1.0))
+        floored(
+            self.c_alpha[0] * fz + self.c_alpha[1] * fz * fz,
+            0.01 * self.c_alpha[0] * fz.max(1.0),
+        )
     }
 
     /// Longitudinal slip stiffness `Cx(Fz) = c0*Fz + c1*Fz^2` [N/unit slip].
     #[inline]
     pub fn slip_stiffness(&self, fz: f64) -> f64 {
-        (self.c_kappa[0] * fz + self.c_kappa[1] * fz * fz).max(0.01 * self.c_kappa[0] * fz.max(1.0))
+        floored(
+            self.c_kappa[0] * fz + self.c_kappa[1] * fz * fz,
+            0.01 * self.c_kappa[0] * fz.max(1.0),
+        )
     }
 
     /// Camber factor on lateral grip: `1 - k*(gamma - gamma_opt)^2`, floored at 0.3.
