@@ -8,7 +8,7 @@ pub mod powertrain;
 pub mod reader;
 pub mod tyre;
 
-pub use powertrain::{Differential, DriveState, Layout, Powertrain};
+pub use powertrain::{Differential, DriveState, Gear, Layout, Powertrain};
 pub use tyre::{Tyre, TyreParams};
 
 use crate::InputError;

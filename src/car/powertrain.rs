@@ -35,6 +35,17 @@ pub struct Powertrain {
     pub rotating_mass_factor: Vec<f64>,
 }
 
+/// One gear's constants (see [`Powertrain::gear`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gear {
+    /// 1-based gear.
+    pub gear: u8,
+    /// Overall ratio `i_g i_f`.
+    pub ratio: f64,
+    /// Rotating-mass factor.
+    pub mass_factor: f64,
+}
+
 /// Engine operating point chosen for a road speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DriveState {
@@ -51,6 +62,7 @@ impl Powertrain {
     /// Engine torque [N m] at `rpm`: linear interpolation of the curve, held
     /// flat below the first point (clutch slip from rest) and zero above the
     /// shift rpm (rev limiter).
+    #[inline]
     pub fn torque_nm(&self, rpm: f64) -> f64 {
         let c = &self.torque_curve_rpm_nm;
         if rpm > self.shift_rpm + 1e-9 {
@@ -78,13 +90,32 @@ impl Powertrain {
     /// Full-throttle state in a given gear (1-based) at road speed `v`.
     pub fn drive_in_gear(&self, gear: u8, v_mps: f64, tyre_radius_m: f64) -> DriveState {
         let i = (gear.max(1) as usize - 1).min(self.gear_ratios.len() - 1);
-        let ratio = self.gear_ratios[i] * self.final_drive;
-        let rpm = v_mps.max(0.0) * ratio / tyre_radius_m * 60.0 / (2.0 * std::f64::consts::PI);
-        DriveState {
+        let g = self.gear(i);
+        self.drive_through(&g, v_mps, tyre_radius_m)
+    }
+
+    /// The gear of 0-based index `i` (in range): its number, overall
+    /// ratio `i_g i_f` and rotating-mass factor.
+    pub fn gear(&self, i: usize) -> Gear {
+        Gear {
             gear: (i + 1) as u8,
-            rpm,
-            force_n: self.torque_nm(rpm) * ratio * self.efficiency / tyre_radius_m,
+            ratio: self.gear_ratios[i] * self.final_drive,
             mass_factor: self.rotating_mass_factor.get(i).copied().unwrap_or(0.0),
+        }
+    }
+
+    /// Full-throttle state through gear `g` at road speed `v`: engine speed
+    /// `rpm = v i_g i_f / r * 60/(2 pi)`, tractive force
+    /// `F = T(rpm) i_g i_f eta / r` ([`Powertrain::drive_in_gear`] with
+    /// the gear's constants looked up once).
+    #[inline]
+    pub fn drive_through(&self, g: &Gear, v_mps: f64, tyre_radius_m: f64) -> DriveState {
+        let rpm = v_mps.max(0.0) * g.ratio / tyre_radius_m * 60.0 / (2.0 * std::f64::consts::PI);
+        DriveState {
+            gear: g.gear,
+            rpm,
+            force_n: self.torque_nm(rpm) * g.ratio * self.efficiency / tyre_radius_m,
+            mass_factor: g.mass_factor,
         }
     }
 

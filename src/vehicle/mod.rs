@@ -30,7 +30,7 @@ pub mod limits;
 pub mod steady;
 
 use crate::G_MPS2;
-use crate::car::{Car, DriveState, Powertrain, Tyre};
+use crate::car::{Car, DriveState, Gear, Powertrain, Tyre};
 
 pub use axle::{AxleCurves, Capacity, LateralCurve};
 pub use envelope::Envelope;
@@ -314,6 +314,9 @@ pub struct VehicleModel {
     /// Best gear every [`GEAR_TABLE_STEP_MPS`] of road speed, so that the
     /// hot path evaluates one gear instead of searching all of them.
     gear_table: Vec<u8>,
+    /// Each gear's constants, by 0-based index (looked up once here rather
+    /// than at every stage).
+    gears: Vec<Gear>,
 }
 
 /// Speed resolution of the gear table [m/s].
@@ -487,6 +490,9 @@ impl VehicleModel {
                     })
                     .collect()
             },
+            gears: (0..car.powertrain.gear_ratios.len())
+                .map(|i| car.powertrain.gear(i))
+                .collect(),
         }
     }
 
@@ -524,11 +530,13 @@ impl VehicleModel {
             return self.powertrain.drive(v, self.tyre_radius_m);
         }
         let (g0, g1) = (self.gear_table[x], self.gear_table[x + 1]);
-        let d0 = self.powertrain.drive_in_gear(g0, v, self.tyre_radius_m);
+        // The table's gears are 1-based gears of the box (from `drive`).
+        let gear = |g: u8| &self.gears[g as usize - 1];
+        let d0 = self.powertrain.drive_through(gear(g0), v, self.tyre_radius_m);
         if g0 == g1 {
             return d0;
         }
-        let d1 = self.powertrain.drive_in_gear(g1, v, self.tyre_radius_m);
+        let d1 = self.powertrain.drive_through(gear(g1), v, self.tyre_radius_m);
         if d1.force_n / (1.0 + d1.mass_factor) > d0.force_n / (1.0 + d0.mass_factor) {
             d1
         } else {
