@@ -326,7 +326,7 @@ impl VehicleModel {
                 return (-axles.fy[i] - excess, Axle::from_index(i), true);
             }
             let t = self.tyre(Axle::from_index(i));
-            *k = [0, 1].map(|j| t.ellipse_derate(fx[j], load.fx_max[j]));
+            *k = pair(|j| t.ellipse_derate(fx[j], load.fx_max[j]));
         }
         let (m, axle) = smaller_margin(
             [&axles.axle[0].pure, &axles.axle[1].pure],
@@ -475,7 +475,7 @@ impl VehicleModel {
                 let share = [bias, 1.0 - bias];
                 // Bounds of each axle's margin from the bounds of its
                 // capacity; search only the axle that can bind.
-                let range = [0, 1].map(|i| {
+                let range = pair(|i| {
                     let (lo, hi) = capacity_bounds(&axles.axle[i].pure);
                     (avail(i, lo) - share[i] * b, avail(i, hi) - share[i] * b)
                 });
@@ -496,7 +496,7 @@ impl VehicleModel {
                 }
             }
             None => {
-                let a = [0, 1].map(|i| avail(i, hints.capacity(i, &axles.axle[i].pure).force_n));
+                let a = pair(|i| avail(i, hints.capacity(i, &axles.axle[i].pure).force_n));
                 let both = a[0] + a[1] - b;
                 let lateral = a[0].min(a[1]);
                 if both <= lateral {
@@ -596,7 +596,8 @@ impl VehicleModel {
     /// acceleration `v^2 kappa`).
     pub fn coasting_feasible(&self, v: f64, cond: &Conditions, hints: &mut Hints) -> bool {
         let st = self.stage(v, v * v * cond.curvature_per_m, cond);
-        let lc = self.load_case(&st, -st.resistance_n / st.meff_kg);
+        // No tyre force: the longitudinal peaks are not needed.
+        let lc = self.load_case_inlined(&st, -st.resistance_n / st.meff_kg, [false; 2]);
         (0..2).all(|i| {
             let d = self.lateral_peaks(&st, i, lc.fz[i], [1.0; 2]);
             lateral_ok(d, lc.fy[i], i, hints, || self.pure_curves(&st, i, lc.fz[i]))
@@ -619,7 +620,13 @@ impl VehicleModel {
 
     /// [`VehicleModel::traction_feasible`] at a built stage.
     pub fn traction_feasible_staged(&self, st: &Stage, ax: f64, hints: &mut Hints) -> bool {
-        let lc = self.load_case(st, ax);
+        // The longitudinal peaks only of the axles that drive.
+        let drives = (st.meff_kg * ax + st.resistance_n) > 0.0;
+        let lc = self.load_case_inlined(
+            st,
+            ax,
+            pair(|i| drives && self.drive_share(i) > 0.0),
+        );
         let f = lc.fx_total_n.max(0.0);
         (0..2).all(|i| {
             let (fz, fx_max) = (lc.fz[i], lc.fx_max[i]);
@@ -631,7 +638,7 @@ impl VehicleModel {
                     return false;
                 }
                 let t = self.tyre(Axle::from_index(i));
-                [0, 1].map(|j| t.ellipse_derate(fx[j], fx_max[j]))
+                pair(|j| t.ellipse_derate(fx[j], fx_max[j]))
             };
             let d = self.lateral_peaks(st, i, fz, k);
             lateral_ok(d, lc.fy[i], i, hints, || {
@@ -685,6 +692,14 @@ impl VehicleModel {
     }
 }
 
+/// `[f(0), f(1)]`, in that order. `[0, 1].map(f)` does the same, but
+/// its generic `try_map` stayed out of line in the hot paths (a call and
+/// the results through memory at every load case).
+#[inline(always)]
+fn pair<T>(mut f: impl FnMut(usize) -> T) -> [T; 2] {
+    [f(0), f(1)]
+}
+
 /// Tolerance of the longitudinal edges [m/s^2].
 const EDGE_TOL_MPS2: f64 = 1e-6;
 
@@ -706,19 +721,26 @@ fn smaller_margin(
     hints: &mut Hints,
 ) -> (f64, Axle) {
     hints.evaluations += 1;
-    let scaled = |i: usize| {
-        if scale[i] == [1.0, 1.0] {
-            *curves[i]
-        } else {
-            curves[i].scaled(scale[i])
-        }
-    };
-    let c = [scaled(0), scaled(1)];
-    let range = [0, 1].map(|i| {
-        let (lo, hi) = capacity_bounds(&c[i]);
-        (lo - fy[i], hi - fy[i])
+    // The bounds need only the scaled peaks (`d k`, 0 for a curve that
+    // `scaled` drops); the scaled curves are built for the axle searched.
+    let range = pair(|i| {
+        let d = pair(|j| match curves[i].0[j] {
+            Some(c) if scale[i][j] > 0.0 => c.d * scale[i][j],
+            _ => 0.0,
+        });
+        (d[0].max(d[1]) - fy[i], d[0] + d[1] - fy[i])
     });
-    let exact = |i: usize, hints: &mut Hints| hints.capacity(i, &c[i]).force_n - fy[i];
+    // A function rather than a closure: the closure stayed out of line.
+    #[inline(always)]
+    fn exact(curves: &AxleCurves, k: [f64; 2], fy: f64, i: usize, hints: &mut Hints) -> f64 {
+        let cap = if k == [1.0, 1.0] {
+            hints.capacity(i, curves)
+        } else {
+            hints.capacity(i, &curves.scaled(k))
+        };
+        cap.force_n - fy
+    }
+    let exact = |i: usize, hints: &mut Hints| exact(curves[i], scale[i], fy[i], i, hints);
     let (mf, mr) = if range[0].1 < range[1].0 {
         (exact(0, hints), f64::INFINITY)
     } else if range[1].1 < range[0].0 {

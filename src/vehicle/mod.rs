@@ -347,6 +347,10 @@ pub struct Stage {
     axle_load0: [f64; 2],
     /// Lateral load transfer before any wheel lifts [N].
     transfer: [f64; 2],
+    /// The lateral demand's moments about the axles before the
+    /// differential's moment: `[m |ay| b, m |ay| a]` [N m] (see
+    /// [`VehicleModel::load_case`]).
+    lateral_moment: [f64; 2],
 }
 
 /// One axle at a longitudinal acceleration, before the longitudinal force
@@ -680,6 +684,10 @@ impl VehicleModel {
                 self.lt_front_per_mps2 * ay_abs,
                 self.lt_rear_per_mps2 * ay_abs,
             ],
+            lateral_moment: [
+                self.mass_kg * ay_abs * self.b_m,
+                self.mass_kg * ay_abs * self.a_m,
+            ],
         }
     }
 
@@ -688,7 +696,7 @@ impl VehicleModel {
     /// demand ([`VehicleModel::load_case`] with the lateral curves).
     #[inline]
     pub fn axles(&self, st: &Stage, ax: f64) -> Axles {
-        let lc = self.load_case(st, ax);
+        let lc = self.load_case_inlined(st, ax, [true; 2]);
         let grip = st.grip;
         let load = |t: &Tyre, fz: [f64; 2], fx_max: [f64; 2], cf: [(f64, f64); 2]| AxleLoad {
             fz,
@@ -724,19 +732,28 @@ impl VehicleModel {
     /// `dFx = lock * min(C_x(F_z,in) t kappa, F_x,max,in)`, `M_d = dFx t/2`.
     #[inline]
     pub fn load_case(&self, st: &Stage, ax: f64) -> LoadCase {
+        self.load_case_inlined(st, ax, [true; 2])
+    }
+
+    /// [`VehicleModel::load_case`], always inlined (into
+    /// [`VehicleModel::axles`], which would otherwise copy its result),
+    /// with the longitudinal peaks of axle `i` only where `peaks[i]` (0
+    /// elsewhere: a feasibility check reads only the driven axles').
+    #[inline(always)]
+    fn load_case_inlined(&self, st: &Stage, ax: f64, peaks: [bool; 2]) -> LoadCase {
         let (fzf, fzr) = self.split_loads(self.axle_loads_at(st.axle_load0, ax), st.transfer);
         let grip = st.grip;
-        let peak = |t: &Tyre, fz: [f64; 2], cf: [(f64, f64); 2]| {
-            [
-                t.fx_max_with(fz[0], cf[0].1) * grip,
-                t.fx_max_with(fz[1], cf[1].1) * grip,
-            ]
-        };
+        let peak = |t: &Tyre, fz: f64, cf: (f64, f64)| t.fx_max_with(fz, cf.1) * grip;
         let fz = [fzf, fzr];
-        let fx_max = [
-            peak(&self.tyre_front, fzf, st.camber_factor[0]),
-            peak(&self.tyre_rear, fzr, st.camber_factor[1]),
-        ];
+        let axle_peaks = |i: usize| {
+            if peaks[i] {
+                let (t, cf) = (self.tyre(Axle::from_index(i)), st.camber_factor[i]);
+                [peak(t, fz[i][0], cf[0]), peak(t, fz[i][1], cf[1])]
+            } else {
+                [0.0; 2]
+            }
+        };
+        let fx_max = [axle_peaks(0), axle_peaks(1)];
         let mut md = 0.0;
         if self.locking > 0.0 && st.kappa_abs > 0.0 {
             for (i, track) in [self.track_front_m, self.track_rear_m]
@@ -745,19 +762,27 @@ impl VehicleModel {
             {
                 if self.drive_share(i) > 0.0 && fz[i][0] > 0.0 {
                     let t = self.tyre(Axle::from_index(i));
-                    let dfx = self.locking
-                        * (t.slip_stiffness(fz[i][0]) * track * st.kappa_abs).min(fx_max[i][0]);
+                    // `min` as one `minsd`: the first operand is positive
+                    // (kappa > 0), and `f64::min` would add a NaN test
+                    // of the second.
+                    let drag = t.slip_stiffness(fz[i][0]) * track * st.kappa_abs;
+                    let inner = if peaks[i] {
+                        fx_max[i][0]
+                    } else {
+                        peak(t, fz[i][0], st.camber_factor[i][0])
+                    };
+                    let dfx = self.locking * if drag < inner { drag } else { inner };
                     md += dfx * track / 2.0;
                 }
             }
         }
-        let (m, l) = (self.mass_kg, self.wheelbase_m);
+        let l = self.wheelbase_m;
         LoadCase {
             fz,
             fx_max,
             fy: [
-                ((m * st.ay_abs * self.b_m + md) / l).max(0.0),
-                ((m * st.ay_abs * self.a_m - md) / l).max(0.0),
+                ((st.lateral_moment[0] + md) / l).max(0.0),
+                ((st.lateral_moment[1] - md) / l).max(0.0),
             ],
             diff_moment_nm: md,
             fx_total_n: st.meff_kg * ax + st.resistance_n,
@@ -888,6 +913,9 @@ impl VehicleModel {
     /// capacity of the derated curves (the pure capacity scaled by the
     /// derate when both tyres are equally used).
     #[allow(clippy::too_many_arguments)]
+    // Always inlined into `state_from`: out of line, each of its two
+    // calls built the state on the stack and copied it into the point.
+    #[inline(always)]
     fn axle_state(
         &self,
         t: &Tyre,
@@ -978,20 +1006,25 @@ impl VehicleModel {
     /// The full operating point from the stages and the pure capacities.
     pub fn state_from(&self, st: &Stage, axles: &Axles, pure: &[Capacity; 2]) -> PointState {
         let (fx, lock) = self.split(axles, pure);
-        let axle = |i: usize| {
-            self.axle_state(
-                self.tyre(Axle::from_index(i)),
-                &axles.axle[i],
-                st.camber_deg[i],
-                fx[i],
-                lock[i],
-                axles.fy[i],
-                pure[i],
-            )
-        };
         PointState {
-            front: axle(0),
-            rear: axle(1),
+            front: self.axle_state(
+                &self.tyre_front,
+                &axles.axle[0],
+                st.camber_deg[0],
+                fx[0],
+                lock[0],
+                axles.fy[0],
+                pure[0],
+            ),
+            rear: self.axle_state(
+                &self.tyre_rear,
+                &axles.axle[1],
+                st.camber_deg[1],
+                fx[1],
+                lock[1],
+                axles.fy[1],
+                pure[1],
+            ),
             roll_deg: st.roll_deg,
             fx_total_n: axles.fx_total_n,
             resistance_n: st.resistance_n,
