@@ -622,11 +622,7 @@ impl VehicleModel {
     pub fn traction_feasible_staged(&self, st: &Stage, ax: f64, hints: &mut Hints) -> bool {
         // The longitudinal peaks only of the axles that drive.
         let drives = (st.meff_kg * ax + st.resistance_n) > 0.0;
-        let lc = self.load_case_inlined(
-            st,
-            ax,
-            pair(|i| drives && self.drive_share(i) > 0.0),
-        );
+        let lc = self.load_case_inlined(st, ax, pair(|i| drives && self.drive_share(i) > 0.0));
         let f = lc.fx_total_n.max(0.0);
         (0..2).all(|i| {
             let (fz, fx_max) = (lc.fz[i], lc.fx_max[i]);

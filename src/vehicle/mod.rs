@@ -536,11 +536,15 @@ impl VehicleModel {
         let (g0, g1) = (self.gear_table[x], self.gear_table[x + 1]);
         // The table's gears are 1-based gears of the box (from `drive`).
         let gear = |g: u8| &self.gears[g as usize - 1];
-        let d0 = self.powertrain.drive_through(gear(g0), v, self.tyre_radius_m);
+        let d0 = self
+            .powertrain
+            .drive_through(gear(g0), v, self.tyre_radius_m);
         if g0 == g1 {
             return d0;
         }
-        let d1 = self.powertrain.drive_through(gear(g1), v, self.tyre_radius_m);
+        let d1 = self
+            .powertrain
+            .drive_through(gear(g1), v, self.tyre_radius_m);
         if d1.force_n / (1.0 + d1.mass_factor) > d0.force_n / (1.0 + d0.mass_factor) {
             d1
         } else {
@@ -1152,5 +1156,75 @@ impl VehicleModel {
             st.front.alpha_at_capacity_rad.to_degrees(),
             st.rear.alpha_at_capacity_rad.to_degrees(),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::car::CarSpec;
+
+    const CARS: [&str; 4] = ["gt3", "roadster", "formula-student", "single-seater"];
+
+    /// The feasibility checks' load cases, with only some axles'
+    /// longitudinal peaks, give the full load case's loads, lateral
+    /// demand and differential moment to the bit, and the same peaks where
+    /// they compute them (the differential's drag of an axle without them
+    /// computes its own inner peak).
+    #[test]
+    fn partial_load_cases_match_the_full_one() {
+        for name in CARS {
+            let car = CarSpec::embedded(name).unwrap().build().unwrap();
+            let m = VehicleModel::new(&car);
+            for v in [5.0, 20.0, 45.0, 80.0] {
+                for ay in [0.0, 6.0, 15.0, 30.0] {
+                    let cond = Conditions::flat(ay / (v * v));
+                    let st = m.stage(v, ay, &cond);
+                    for ax in [-30.0, -5.0, 0.0, 3.0, 12.0] {
+                        let full = m.load_case(&st, ax);
+                        for peaks in [[false; 2], [true, false], [false, true]] {
+                            let part = m.load_case_inlined(&st, ax, peaks);
+                            assert_eq!(part.fz, full.fz, "{name} v {v} ay {ay} ax {ax}");
+                            assert_eq!(part.fy, full.fy, "{name} v {v} ay {ay} ax {ax}");
+                            assert_eq!(part.diff_moment_nm, full.diff_moment_nm);
+                            assert_eq!(part.fx_total_n, full.fx_total_n);
+                            for i in 0..2 {
+                                let want = if peaks[i] { full.fx_max[i] } else { [0.0; 2] };
+                                assert_eq!(part.fx_max[i], want, "{name} axle {i}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The model's drive state through its stored gear constants is the
+    /// powertrain's own in every gear, and the best gear's is the full
+    /// search's at the gear table's speeds.
+    #[test]
+    fn stored_gears_give_the_powertrains_drive() {
+        for name in CARS {
+            let car = CarSpec::embedded(name).unwrap().build().unwrap();
+            let m = VehicleModel::new(&car);
+            let p = &car.powertrain;
+            let r = m.tyre_radius_m;
+            for (i, g) in m.gears.iter().enumerate() {
+                for k in 0..200 {
+                    let v = k as f64 * 0.37;
+                    let want = p.drive_in_gear((i + 1) as u8, v, r);
+                    assert_eq!(
+                        p.drive_through(g, v, r),
+                        want,
+                        "{name} gear {} v {v}",
+                        i + 1
+                    );
+                }
+            }
+            for k in 0..m.gear_table.len() {
+                let v = k as f64 * GEAR_TABLE_STEP_MPS;
+                assert_eq!(m.drive(v), p.drive(v, r), "{name} v {v}");
+            }
+        }
     }
 }
