@@ -1188,8 +1188,8 @@ mod tests {
                             assert_eq!(part.fy, full.fy, "{name} v {v} ay {ay} ax {ax}");
                             assert_eq!(part.diff_moment_nm, full.diff_moment_nm);
                             assert_eq!(part.fx_total_n, full.fx_total_n);
-                            for i in 0..2 {
-                                let want = if peaks[i] { full.fx_max[i] } else { [0.0; 2] };
+                            for (i, &wanted) in peaks.iter().enumerate() {
+                                let want = if wanted { full.fx_max[i] } else { [0.0; 2] };
                                 assert_eq!(part.fx_max[i], want, "{name} axle {i}");
                             }
                         }
