@@ -30,7 +30,7 @@ pub mod limits;
 pub mod steady;
 
 use crate::G_MPS2;
-use crate::car::{Car, DriveState, Powertrain, Tyre};
+use crate::car::{Car, DriveState, Gear, Powertrain, Tyre};
 
 pub use axle::{AxleCurves, Capacity, LateralCurve};
 pub use envelope::Envelope;
@@ -314,6 +314,9 @@ pub struct VehicleModel {
     /// Best gear every [`GEAR_TABLE_STEP_MPS`] of road speed, so that the
     /// hot path evaluates one gear instead of searching all of them.
     gear_table: Vec<u8>,
+    /// Each gear's constants, by 0-based index (looked up once here rather
+    /// than at every stage).
+    gears: Vec<Gear>,
 }
 
 /// Speed resolution of the gear table [m/s].
@@ -344,6 +347,10 @@ pub struct Stage {
     axle_load0: [f64; 2],
     /// Lateral load transfer before any wheel lifts [N].
     transfer: [f64; 2],
+    /// The lateral demand's moments about the axles before the
+    /// differential's moment: `[m |ay| b, m |ay| a]` [N m] (see
+    /// [`VehicleModel::load_case`]).
+    lateral_moment: [f64; 2],
 }
 
 /// One axle at a longitudinal acceleration, before the longitudinal force
@@ -487,6 +494,9 @@ impl VehicleModel {
                     })
                     .collect()
             },
+            gears: (0..car.powertrain.gear_ratios.len())
+                .map(|i| car.powertrain.gear(i))
+                .collect(),
         }
     }
 
@@ -524,11 +534,17 @@ impl VehicleModel {
             return self.powertrain.drive(v, self.tyre_radius_m);
         }
         let (g0, g1) = (self.gear_table[x], self.gear_table[x + 1]);
-        let d0 = self.powertrain.drive_in_gear(g0, v, self.tyre_radius_m);
+        // The table's gears are 1-based gears of the box (from `drive`).
+        let gear = |g: u8| &self.gears[g as usize - 1];
+        let d0 = self
+            .powertrain
+            .drive_through(gear(g0), v, self.tyre_radius_m);
         if g0 == g1 {
             return d0;
         }
-        let d1 = self.powertrain.drive_in_gear(g1, v, self.tyre_radius_m);
+        let d1 = self
+            .powertrain
+            .drive_through(gear(g1), v, self.tyre_radius_m);
         if d1.force_n / (1.0 + d1.mass_factor) > d0.force_n / (1.0 + d0.mass_factor) {
             d1
         } else {
@@ -672,6 +688,10 @@ impl VehicleModel {
                 self.lt_front_per_mps2 * ay_abs,
                 self.lt_rear_per_mps2 * ay_abs,
             ],
+            lateral_moment: [
+                self.mass_kg * ay_abs * self.b_m,
+                self.mass_kg * ay_abs * self.a_m,
+            ],
         }
     }
 
@@ -680,7 +700,7 @@ impl VehicleModel {
     /// demand ([`VehicleModel::load_case`] with the lateral curves).
     #[inline]
     pub fn axles(&self, st: &Stage, ax: f64) -> Axles {
-        let lc = self.load_case(st, ax);
+        let lc = self.load_case_inlined(st, ax, [true; 2]);
         let grip = st.grip;
         let load = |t: &Tyre, fz: [f64; 2], fx_max: [f64; 2], cf: [(f64, f64); 2]| AxleLoad {
             fz,
@@ -716,19 +736,28 @@ impl VehicleModel {
     /// `dFx = lock * min(C_x(F_z,in) t kappa, F_x,max,in)`, `M_d = dFx t/2`.
     #[inline]
     pub fn load_case(&self, st: &Stage, ax: f64) -> LoadCase {
+        self.load_case_inlined(st, ax, [true; 2])
+    }
+
+    /// [`VehicleModel::load_case`], always inlined (into
+    /// [`VehicleModel::axles`], which would otherwise copy its result),
+    /// with the longitudinal peaks of axle `i` only where `peaks[i]` (0
+    /// elsewhere: a feasibility check reads only the driven axles').
+    #[inline(always)]
+    fn load_case_inlined(&self, st: &Stage, ax: f64, peaks: [bool; 2]) -> LoadCase {
         let (fzf, fzr) = self.split_loads(self.axle_loads_at(st.axle_load0, ax), st.transfer);
         let grip = st.grip;
-        let peak = |t: &Tyre, fz: [f64; 2], cf: [(f64, f64); 2]| {
-            [
-                t.fx_max_with(fz[0], cf[0].1) * grip,
-                t.fx_max_with(fz[1], cf[1].1) * grip,
-            ]
-        };
+        let peak = |t: &Tyre, fz: f64, cf: (f64, f64)| t.fx_max_with(fz, cf.1) * grip;
         let fz = [fzf, fzr];
-        let fx_max = [
-            peak(&self.tyre_front, fzf, st.camber_factor[0]),
-            peak(&self.tyre_rear, fzr, st.camber_factor[1]),
-        ];
+        let axle_peaks = |i: usize| {
+            if peaks[i] {
+                let (t, cf) = (self.tyre(Axle::from_index(i)), st.camber_factor[i]);
+                [peak(t, fz[i][0], cf[0]), peak(t, fz[i][1], cf[1])]
+            } else {
+                [0.0; 2]
+            }
+        };
+        let fx_max = [axle_peaks(0), axle_peaks(1)];
         let mut md = 0.0;
         if self.locking > 0.0 && st.kappa_abs > 0.0 {
             for (i, track) in [self.track_front_m, self.track_rear_m]
@@ -737,19 +766,27 @@ impl VehicleModel {
             {
                 if self.drive_share(i) > 0.0 && fz[i][0] > 0.0 {
                     let t = self.tyre(Axle::from_index(i));
-                    let dfx = self.locking
-                        * (t.slip_stiffness(fz[i][0]) * track * st.kappa_abs).min(fx_max[i][0]);
+                    // `min` as one `minsd`: the first operand is positive
+                    // (kappa > 0), and `f64::min` would add a NaN test
+                    // of the second.
+                    let drag = t.slip_stiffness(fz[i][0]) * track * st.kappa_abs;
+                    let inner = if peaks[i] {
+                        fx_max[i][0]
+                    } else {
+                        peak(t, fz[i][0], st.camber_factor[i][0])
+                    };
+                    let dfx = self.locking * if drag < inner { drag } else { inner };
                     md += dfx * track / 2.0;
                 }
             }
         }
-        let (m, l) = (self.mass_kg, self.wheelbase_m);
+        let l = self.wheelbase_m;
         LoadCase {
             fz,
             fx_max,
             fy: [
-                ((m * st.ay_abs * self.b_m + md) / l).max(0.0),
-                ((m * st.ay_abs * self.a_m - md) / l).max(0.0),
+                ((st.lateral_moment[0] + md) / l).max(0.0),
+                ((st.lateral_moment[1] - md) / l).max(0.0),
             ],
             diff_moment_nm: md,
             fx_total_n: st.meff_kg * ax + st.resistance_n,
@@ -880,6 +917,9 @@ impl VehicleModel {
     /// capacity of the derated curves (the pure capacity scaled by the
     /// derate when both tyres are equally used).
     #[allow(clippy::too_many_arguments)]
+    // Always inlined into `state_from`: out of line, each of its two
+    // calls built the state on the stack and copied it into the point.
+    #[inline(always)]
     fn axle_state(
         &self,
         t: &Tyre,
@@ -970,20 +1010,25 @@ impl VehicleModel {
     /// The full operating point from the stages and the pure capacities.
     pub fn state_from(&self, st: &Stage, axles: &Axles, pure: &[Capacity; 2]) -> PointState {
         let (fx, lock) = self.split(axles, pure);
-        let axle = |i: usize| {
-            self.axle_state(
-                self.tyre(Axle::from_index(i)),
-                &axles.axle[i],
-                st.camber_deg[i],
-                fx[i],
-                lock[i],
-                axles.fy[i],
-                pure[i],
-            )
-        };
         PointState {
-            front: axle(0),
-            rear: axle(1),
+            front: self.axle_state(
+                &self.tyre_front,
+                &axles.axle[0],
+                st.camber_deg[0],
+                fx[0],
+                lock[0],
+                axles.fy[0],
+                pure[0],
+            ),
+            rear: self.axle_state(
+                &self.tyre_rear,
+                &axles.axle[1],
+                st.camber_deg[1],
+                fx[1],
+                lock[1],
+                axles.fy[1],
+                pure[1],
+            ),
             roll_deg: st.roll_deg,
             fx_total_n: axles.fx_total_n,
             resistance_n: st.resistance_n,
@@ -1111,5 +1156,75 @@ impl VehicleModel {
             st.front.alpha_at_capacity_rad.to_degrees(),
             st.rear.alpha_at_capacity_rad.to_degrees(),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::car::CarSpec;
+
+    const CARS: [&str; 4] = ["gt3", "roadster", "formula-student", "single-seater"];
+
+    /// The feasibility checks' load cases, with only some axles'
+    /// longitudinal peaks, give the full load case's loads, lateral
+    /// demand and differential moment to the bit, and the same peaks where
+    /// they compute them (the differential's drag of an axle without them
+    /// computes its own inner peak).
+    #[test]
+    fn partial_load_cases_match_the_full_one() {
+        for name in CARS {
+            let car = CarSpec::embedded(name).unwrap().build().unwrap();
+            let m = VehicleModel::new(&car);
+            for v in [5.0, 20.0, 45.0, 80.0] {
+                for ay in [0.0, 6.0, 15.0, 30.0] {
+                    let cond = Conditions::flat(ay / (v * v));
+                    let st = m.stage(v, ay, &cond);
+                    for ax in [-30.0, -5.0, 0.0, 3.0, 12.0] {
+                        let full = m.load_case(&st, ax);
+                        for peaks in [[false; 2], [true, false], [false, true]] {
+                            let part = m.load_case_inlined(&st, ax, peaks);
+                            assert_eq!(part.fz, full.fz, "{name} v {v} ay {ay} ax {ax}");
+                            assert_eq!(part.fy, full.fy, "{name} v {v} ay {ay} ax {ax}");
+                            assert_eq!(part.diff_moment_nm, full.diff_moment_nm);
+                            assert_eq!(part.fx_total_n, full.fx_total_n);
+                            for (i, &wanted) in peaks.iter().enumerate() {
+                                let want = if wanted { full.fx_max[i] } else { [0.0; 2] };
+                                assert_eq!(part.fx_max[i], want, "{name} axle {i}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The model's drive state through its stored gear constants is the
+    /// powertrain's own in every gear, and the best gear's is the full
+    /// search's at the gear table's speeds.
+    #[test]
+    fn stored_gears_give_the_powertrains_drive() {
+        for name in CARS {
+            let car = CarSpec::embedded(name).unwrap().build().unwrap();
+            let m = VehicleModel::new(&car);
+            let p = &car.powertrain;
+            let r = m.tyre_radius_m;
+            for (i, g) in m.gears.iter().enumerate() {
+                for k in 0..200 {
+                    let v = k as f64 * 0.37;
+                    let want = p.drive_in_gear((i + 1) as u8, v, r);
+                    assert_eq!(
+                        p.drive_through(g, v, r),
+                        want,
+                        "{name} gear {} v {v}",
+                        i + 1
+                    );
+                }
+            }
+            for k in 0..m.gear_table.len() {
+                let v = k as f64 * GEAR_TABLE_STEP_MPS;
+                assert_eq!(m.drive(v), p.drive(v, r), "{name} v {v}");
+            }
+        }
     }
 }
