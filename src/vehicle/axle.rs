@@ -168,6 +168,16 @@ pub struct Capacity {
 /// 1e-7 it needed three (2.7 a solve on Spa).
 const SLIP_TOL: f64 = 1e-5;
 
+/// Where a slip-angle solve ended, in units of its capacity: slip angle
+/// `t = alpha / alpha_cap`, force `r = F / F_cap` and the slope `dr/dt`
+/// there; the warm start of the next ([`AxleCurves::slip_warm`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlipWarm {
+    t: f64,
+    r: f64,
+    slope: f64,
+}
+
 /// The two tyres of an axle at one load case.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AxleCurves(pub [Option<LateralCurve>; 2]);
@@ -317,12 +327,41 @@ impl AxleCurves {
     /// (`sum D B C`). At or above capacity it returns `alpha_cap` (the axle
     /// slides at its peak).
     pub fn slip_from(&self, fy: f64, cap: &Capacity, hint: Option<f64>) -> f64 {
+        self.slip_search(fy, cap, hint).0
+    }
+
+    /// [`AxleCurves::slip_from`] started from the last solve's end `warm`
+    /// (a neighbouring station's), moved along its slope to this force, and
+    /// updating it. In units of the capacity (`t = alpha / alpha_cap`,
+    /// `r = F / F_cap`), the start is one Newton step from there:
+    /// `t = t_w + (r - r_w) / (dr/dt)_w`. From one station to the next the
+    /// force ratio moves far more than the curve's shape does, so this
+    /// start is one to two decades nearer than the last slip angle itself.
+    pub fn slip_warm(&self, fy: f64, cap: &Capacity, warm: &mut Option<SlipWarm>) -> f64 {
+        let (fy_cap, alpha_cap) = (cap.force_n, cap.alpha_rad);
+        let r = fy / fy_cap;
+        let hint = warm.map(|w| (w.t + (r - w.r) / w.slope) * alpha_cap);
+        let (alpha, slope) = self.slip_search(fy, cap, hint);
+        let slope_t = slope * alpha_cap / fy_cap;
+        if alpha > 0.0 && alpha < alpha_cap && slope_t > 0.0 && slope_t.is_finite() {
+            *warm = Some(SlipWarm {
+                t: alpha / alpha_cap,
+                r,
+                slope: slope_t,
+            });
+        }
+        alpha
+    }
+
+    /// The slip-angle solve of [`AxleCurves::slip_from`], and the slope
+    /// `dF/dalpha` at its last evaluation (NaN when none was needed).
+    fn slip_search(&self, fy: f64, cap: &Capacity, hint: Option<f64>) -> (f64, f64) {
         let (fy_cap, alpha_cap) = (cap.force_n, cap.alpha_rad);
         if fy <= 0.0 {
-            return 0.0;
+            return (0.0, f64::NAN);
         }
         if fy >= fy_cap {
-            return alpha_cap;
+            return (alpha_cap, f64::NAN);
         }
         let r = fy / fy_cap;
         let mut a = match hint {
@@ -376,11 +415,11 @@ impl AxleCurves {
             // would make the answer depend on the starting point (a warm
             // start from the neighbouring station).
             if f == 0.0 || (next - a).abs() <= SLIP_TOL * alpha_cap {
-                return if f == 0.0 { a } else { next };
+                return (if f == 0.0 { a } else { next }, d);
             }
             a = next;
         }
-        a
+        (a, f64::NAN)
     }
 
     /// [`AxleCurves::slip_for`] from a capacity given as `(force, alpha)`.

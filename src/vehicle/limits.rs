@@ -19,6 +19,7 @@
 //!   `t = sqrt((ax_u - ax)/(ax_u - ax_coast))`, in which the square root
 //!   of the friction ellipse at `u = 1` becomes smooth.
 
+use super::axle::SlipWarm;
 use super::{Axle, AxleCurves, Capacity, Conditions, Stage, VehicleModel, longitudinal_available};
 use crate::G_MPS2;
 
@@ -33,8 +34,8 @@ pub struct Hints {
     pub braking: Option<(f64, f64)>,
     /// The coasting margin's slope in speed at the last cornering limit [N s/m].
     pub corner_slope: Option<f64>,
-    /// Each axle's last slip angle [rad] (for the channels' slip solve).
-    pub slip: [Option<f64>; 2],
+    /// Where each axle's last slip-angle solve ended (for the channels' slip solve).
+    pub slip: [Option<SlipWarm>; 2],
     /// Stage-3 evaluations (loads, curves and at least one capacity
     /// search) since creation.
     pub evaluations: u64,

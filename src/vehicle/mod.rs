@@ -1056,12 +1056,11 @@ impl VehicleModel {
         let af = st
             .front
             .curves
-            .slip_from(st.front.fy_demand, &st.front.capacity(), hints.slip[0]);
+            .slip_warm(st.front.fy_demand, &st.front.capacity(), &mut hints.slip[0]);
         let ar = st
             .rear
             .curves
-            .slip_from(st.rear.fy_demand, &st.rear.capacity(), hints.slip[1]);
-        hints.slip = [Some(af), Some(ar)];
+            .slip_warm(st.rear.fy_demand, &st.rear.capacity(), &mut hints.slip[1]);
         Balance {
             alpha_f_rad: sign * af,
             alpha_r_rad: sign * ar,
