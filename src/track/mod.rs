@@ -142,38 +142,53 @@ impl Track {
     /// Cumulative turn `T(s) = integral of kappa` [rad] at each source
     /// station, with the source's curvature linear between stations (and,
     /// closed, from the last station back to the first at `length_m`); the
-    /// last entry is the whole lap's turn.
-    fn cumulative_turn(&self) -> Vec<f64> {
+    /// last entry is the whole lap's turn. Also whether the stations' `s_m`
+    /// never decrease (and none is NaN), the condition for [`TurnCursor`].
+    fn cumulative_turn(&self) -> (Vec<f64>, bool) {
         let src = &self.stations;
         let mut cum = Vec::with_capacity(src.len() + 1);
         let mut t = 0.0;
+        let mut sorted = true;
         cum.push(0.0);
-        for j in 0..src.len() {
-            let (sb, kb) = match src.get(j + 1) {
-                Some(b) => (b.s_m, b.curvature_per_m),
-                None if self.closed => (self.length_m, src[0].curvature_per_m),
-                None => break,
-            };
-            let a = &src[j];
-            t += 0.5 * (a.curvature_per_m + kb) * (sb - a.s_m).max(0.0);
-            cum.push(t);
+        let segment = |t: f64, a: &Station, sb: f64, kb: f64| {
+            t + 0.5 * (a.curvature_per_m + kb) * (sb - a.s_m).max(0.0)
+        };
+        // One tight pass over the pairs (`extend` of a sized iterator
+        // writes without a capacity check per entry), then the closing
+        // segment of a closed track.
+        cum.extend(src.windows(2).map(|w| {
+            sorted &= w[0].s_m <= w[1].s_m;
+            t = segment(t, &w[0], w[1].s_m, w[1].curvature_per_m);
+            t
+        }));
+        if let (true, Some(a), Some(first)) = (self.closed, src.last(), src.first()) {
+            cum.push(segment(t, a, self.length_m, first.curvature_per_m));
         }
-        cum
+        (cum, sorted)
     }
 
     /// `T(s)` from [`Track::cumulative_turn`]: exact for curvature linear
     /// between the stations; a closed track's `s` wraps (each lap adds the
-    /// lap's turn), an open track's is clamped to `[0, length_m]`.
-    fn turn_at(&self, cum: &[f64], s: f64) -> f64 {
+    /// lap's turn), an open track's is clamped to `[0, length_m]`. The
+    /// source station below `s` is the one `cursor` finds (see
+    /// [`TurnCursor`]).
+    #[inline(always)]
+    fn turn_at(&self, cum: &[f64], s: f64, cursor: &mut TurnCursor) -> f64 {
         let src = &self.stations;
         let len = self.length_m;
         let (s, laps) = if self.closed && len > 0.0 {
-            let l = (s / len).floor();
+            let q = s / len;
+            // `floor` is a libm call; inside the first lap it is +0.
+            let l = if q > 0.0 && q < 1.0 {
+                0.0
+            } else {
+                floor_cold(q)
+            };
             (s - l * len, l)
         } else {
             (s.clamp(0.0, len), 0.0)
         };
-        let j = src.partition_point(|p| p.s_m <= s).saturating_sub(1);
+        let j = cursor.below(src, s);
         let a = &src[j];
         let (sb, kb) = match src.get(j + 1) {
             Some(b) => (b.s_m, b.curvature_per_m),
@@ -217,15 +232,20 @@ impl Track {
         let ds = self.length_m / segments as f64;
         let count = if self.closed { segments } else { segments + 1 };
         let mut out = Vec::with_capacity(count);
-        let cum = self.cumulative_turn();
-        let mean_curvature = |s: f64| {
+        let (cum, sorted) = self.cumulative_turn();
+        // One cursor per end of the step: both ends only move forward
+        // (but for the wrap of a closed track's first station).
+        let mut lo_at = TurnCursor::new(sorted);
+        let mut hi_at = TurnCursor::new(sorted);
+        let mut mean_curvature = |s: f64| {
             let (lo, hi) = if self.closed {
                 (s - 0.5 * ds, s + 0.5 * ds)
             } else {
                 ((s - 0.5 * ds).max(0.0), (s + 0.5 * ds).min(self.length_m))
             };
             if hi > lo {
-                (self.turn_at(&cum, hi) - self.turn_at(&cum, lo)) / (hi - lo)
+                (self.turn_at(&cum, hi, &mut hi_at) - self.turn_at(&cum, lo, &mut lo_at))
+                    / (hi - lo)
             } else {
                 0.0
             }
@@ -252,8 +272,7 @@ impl Track {
             let lerp = |u: f64, v: f64| u + f * (v - u);
             // Heading difference wrapped to [-pi, pi) in one step (a loop
             // subtracting 2 pi never ends on a heading of 1e20).
-            let dh = (b.heading_rad - a.heading_rad + std::f64::consts::PI)
-                .rem_euclid(2.0 * std::f64::consts::PI)
+            let dh = wrap_2pi(b.heading_rad - a.heading_rad + std::f64::consts::PI)
                 - std::f64::consts::PI;
             out.push(Station {
                 s_m: s,
@@ -269,10 +288,69 @@ impl Track {
                 grip_factor: lerp(a.grip_factor, b.grip_factor),
             });
         }
+        // The metadata only: cloning `self` would copy every source
+        // station only to drop them.
         Track {
+            name: self.name.clone(),
+            source: self.source.clone(),
+            closed: self.closed,
+            length_m: self.length_m,
             stations: out,
-            ..self.clone()
+            sectors_m: self.sectors_m.clone(),
+            start_speed_mps: self.start_speed_mps,
+            raceline_length_m: self.raceline_length_m,
+            centreline_length_m: self.centreline_length_m,
         }
+    }
+}
+
+/// `q.floor()` out of line: the compiler would otherwise evaluate the
+/// (cheap to it, a libm call here) intrinsic on both sides of a branch.
+#[inline(never)]
+fn floor_cold(q: f64) -> f64 {
+    q.floor()
+}
+
+/// `x.rem_euclid(2 pi)`, bit for bit, without the `fmod` call where `x`
+/// already lies in `[0, 2 pi)` (where `fmod` returns `x` itself, being
+/// exact).
+fn wrap_2pi(x: f64) -> f64 {
+    let tau = 2.0 * std::f64::consts::PI;
+    if (0.0..tau).contains(&x) {
+        x
+    } else {
+        x.rem_euclid(tau)
+    }
+}
+
+/// Finds the source station below a distance, `stations.partition_point(
+/// |p| p.s_m <= s).saturating_sub(1)`, for distances that mostly grow
+/// from one call to the next: from the last answer, by walking forward.
+/// On stations whose `s_m` never decrease the walk gives the search's
+/// answer exactly (the last station at or below `s`, or 0); it is used only
+/// there, and only when the last answer is at or below `s`, otherwise the
+/// binary search answers.
+struct TurnCursor {
+    sorted: bool,
+    j: usize,
+}
+
+impl TurnCursor {
+    fn new(sorted: bool) -> TurnCursor {
+        TurnCursor { sorted, j: 0 }
+    }
+
+    fn below(&mut self, src: &[Station], s: f64) -> usize {
+        let mut j = self.j;
+        if self.sorted && j < src.len() && (j == 0 || src[j].s_m <= s) {
+            while j + 1 < src.len() && src[j + 1].s_m <= s {
+                j += 1;
+            }
+        } else {
+            j = src.partition_point(|p| p.s_m <= s).saturating_sub(1);
+        }
+        self.j = j;
+        j
     }
 }
 
