@@ -233,29 +233,33 @@ impl Track {
         let count = if self.closed { segments } else { segments + 1 };
         let mut out = Vec::with_capacity(count);
         let (cum, sorted) = self.cumulative_turn();
-        // One cursor per end of the step: both ends only move forward
-        // (but for the wrap of a closed track's first station).
-        let mut lo_at = TurnCursor::new(sorted);
-        let mut hi_at = TurnCursor::new(sorted);
-        let mut mean_curvature = |s: f64| {
+        // One cursor for the step's ends and the station, visited in
+        // order along the line (`lo <= s <= hi`, and the next station's
+        // `lo` is this one's `hi` to rounding), so it walks the source
+        // once; it gives the station's own `j` too on a sorted source,
+        // where it is what the walk from the last station's gives.
+        let mut at = TurnCursor::new(sorted);
+        let mut j = 0usize;
+        for i in 0..count {
+            let s = (i as f64 * ds).min(self.length_m);
             let (lo, hi) = if self.closed {
                 (s - 0.5 * ds, s + 0.5 * ds)
             } else {
                 ((s - 0.5 * ds).max(0.0), (s + 0.5 * ds).min(self.length_m))
             };
-            if hi > lo {
-                (self.turn_at(&cum, hi, &mut hi_at) - self.turn_at(&cum, lo, &mut lo_at))
-                    / (hi - lo)
+            // The mean curvature over the step (see above).
+            let turn_lo = (hi > lo).then(|| self.turn_at(&cum, lo, &mut at));
+            if sorted {
+                j = at.below(src, s);
             } else {
-                0.0
+                while j + 1 < src.len() && src[j + 1].s_m <= s {
+                    j += 1;
+                }
             }
-        };
-        let mut j = 0usize;
-        for i in 0..count {
-            let s = (i as f64 * ds).min(self.length_m);
-            while j + 1 < src.len() && src[j + 1].s_m <= s {
-                j += 1;
-            }
+            let curvature_per_m = match turn_lo {
+                Some(t_lo) => (self.turn_at(&cum, hi, &mut at) - t_lo) / (hi - lo),
+                None => 0.0,
+            };
             let a = &src[j];
             let (b, sb) = if j + 1 < src.len() {
                 (&src[j + 1], src[j + 1].s_m)
@@ -279,7 +283,7 @@ impl Track {
                 x_m: lerp(a.x_m, b.x_m),
                 y_m: lerp(a.y_m, b.y_m),
                 heading_rad: a.heading_rad + f * dh,
-                curvature_per_m: mean_curvature(s),
+                curvature_per_m,
                 grade: lerp(a.grade, b.grade),
                 banking_rad: lerp(a.banking_rad, b.banking_rad),
                 z_m: lerp(a.z_m, b.z_m),
