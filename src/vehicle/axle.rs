@@ -158,14 +158,16 @@ pub struct Capacity {
     pub curvature: f64,
 }
 
-/// Step of the slip-angle solve, relative to the capacity's slip angle,
-/// below which it stops. Halley's error after a step `s` is about
-/// `K s^3`, `K = |F''^2/(4F'^2) - F'''/(6F')|`: of order `1/alpha^2` on the
-/// curve's straight part and about `60/alpha^2` at 99.9 % of the capacity
-/// (`F'` falls as the peak nears), so a step of 1e-5 leaves an error below
-/// 1e-13 of the slip angle there. From a neighbouring station's slip angle
-/// (1e-2 to 1e-3 away) the solve then stops after two evaluations; with
-/// 1e-7 it needed three (2.7 a solve on Spa).
+/// Halley step of the slip-angle solve, relative to the distance to the
+/// capacity's slip angle `delta = alpha_cap - alpha`, below which it
+/// stops (never below 1e-7 of `alpha_cap`, the bisection's and the old
+/// stop). Halley's error after a step `s` is about `K s^3` with
+/// `K = |F''^2/(4F'^2) - F'''/(6F')|`: of order `1/alpha_cap^2` on the
+/// curve's straight part and `1/(4 delta^2)` near the peak (`F'` falls
+/// as `delta`), so a step of `1e-5 delta` leaves an error near
+/// `1e-16 delta`. From a warm start the solve then mostly stops after two
+/// evaluations; with the old `1e-7 alpha_cap` it needed three (2.7 a
+/// solve on Spa).
 const SLIP_TOL: f64 = 1e-5;
 
 /// Where a slip-angle solve ended, in units of its capacity: slip angle
@@ -406,15 +408,21 @@ impl AxleCurves {
             } else {
                 f64::NAN
             };
-            if !(next > lo && next < hi) {
+            // A Halley step's own size bounds the error after it (see
+            // `SLIP_TOL`); a bisection step's error is its size, so a
+            // bisection stops at 1e-7 of alpha_cap.
+            let tol = if next > lo && next < hi {
+                (SLIP_TOL * (alpha_cap - a)).max(1e-7 * alpha_cap)
+            } else {
                 next = 0.5 * (lo + hi);
-            }
-            // Take the last step unevaluated (see `SLIP_TOL`). No stop on a
+                1e-7 * alpha_cap
+            };
+            // Take the last step unevaluated. No stop on a
             // small force residual: near the peak the slope is small and a
             // small residual can still be a large slip-angle error, which
             // would make the answer depend on the starting point (a warm
             // start from the neighbouring station).
-            if f == 0.0 || (next - a).abs() <= SLIP_TOL * alpha_cap {
+            if f == 0.0 || (next - a).abs() <= tol {
                 return (if f == 0.0 { a } else { next }, d);
             }
             a = next;

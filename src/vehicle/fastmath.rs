@@ -218,10 +218,7 @@ mod sse2 {
             q = _mm_add_pd(_mm_mul_pd(q, z), splat(*c));
         }
         let zpq = _mm_div_pd(_mm_mul_pd(z, p), q);
-        let r = _mm_add_pd(
-            base,
-            _mm_add_pd(_mm_add_pd(_mm_mul_pd(t, zpq), t), extra),
-        );
+        let r = _mm_add_pd(base, _mm_add_pd(_mm_add_pd(_mm_mul_pd(t, zpq), t), extra));
         arr(neg_where(_mm_cmplt_pd(xv, splat(0.0)), r))
     }
 
@@ -266,10 +263,7 @@ mod sse2 {
         );
         // Octant 0: (s, c); 2: (c, -s); 4: (-s, -c); 6: (-c, s).
         let mask = |f: fn(u64) -> bool| {
-            _mm_castsi128_pd(_mm_set_epi64x(
-                -(f(j[1]) as i64),
-                -(f(j[0]) as i64),
-            ))
+            _mm_castsi128_pd(_mm_set_epi64x(-(f(j[1]) as i64), -(f(j[0]) as i64)))
         };
         let swap = mask(|j| j & 2 != 0);
         let neg_sin = mask(|j| j & 4 != 0);
@@ -323,10 +317,25 @@ mod tests {
     #[test]
     fn the_pairs_are_the_scalar_functions_bit_for_bit() {
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
-        let mut xs = vec![0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1e6, -1e6, 2e7];
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1e6,
+            -1e6,
+            2e7,
+        ];
         for i in 0..100_001 {
             let u = (i as f64 - 50_000.0) / 500.0;
-            xs.extend([u, u * 1e-3, 0.66 + u * 1e-7, T3P8 + u * 1e-7, FRAC_PI_4 * (u * 10.0).round() + u * 1e-9]);
+            xs.extend([
+                u,
+                u * 1e-3,
+                0.66 + u * 1e-7,
+                T3P8 + u * 1e-7,
+                FRAC_PI_4 * (u * 10.0).round() + u * 1e-9,
+            ]);
         }
         for w in xs.windows(2) {
             let pair = [w[0], w[1]];
@@ -334,7 +343,12 @@ mod tests {
             let (s, c) = sin_cos2x(pair);
             for k in 0..2 {
                 let x = pair[k];
-                assert!(same(at[k], atan(x)), "atan({x:e}): {:e} vs {:e}", at[k], atan(x));
+                assert!(
+                    same(at[k], atan(x)),
+                    "atan({x:e}): {:e} vs {:e}",
+                    at[k],
+                    atan(x)
+                );
                 let (s0, c0) = sin_cos(x);
                 assert!(same(s[k], s0) && same(c[k], c0), "sin_cos({x:e})");
             }

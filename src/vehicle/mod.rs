@@ -1053,14 +1053,14 @@ impl VehicleModel {
         hints: &mut Hints,
     ) -> Balance {
         let sign = if ay >= 0.0 { 1.0 } else { -1.0 };
-        let af = st
-            .front
-            .curves
-            .slip_warm(st.front.fy_demand, &st.front.capacity(), &mut hints.slip[0]);
-        let ar = st
-            .rear
-            .curves
-            .slip_warm(st.rear.fy_demand, &st.rear.capacity(), &mut hints.slip[1]);
+        let af =
+            st.front
+                .curves
+                .slip_warm(st.front.fy_demand, &st.front.capacity(), &mut hints.slip[0]);
+        let ar =
+            st.rear
+                .curves
+                .slip_warm(st.rear.fy_demand, &st.rear.capacity(), &mut hints.slip[1]);
         Balance {
             alpha_f_rad: sign * af,
             alpha_r_rad: sign * ar,
