@@ -113,20 +113,7 @@ fn reference(tr: &Track, step_m: f64) -> Track {
 }
 
 fn bits(s: &Station) -> [u64; 11] {
-    [
-        s.s_m,
-        s.x_m,
-        s.y_m,
-        s.heading_rad,
-        s.curvature_per_m,
-        s.grade,
-        s.banking_rad,
-        s.z_m,
-        s.width_left_m,
-        s.width_right_m,
-        s.grip_factor,
-    ]
-    .map(f64::to_bits)
+    s.values().map(f64::to_bits)
 }
 
 /// Every field of `got` is `want`'s, floats compared bit for bit.

@@ -61,6 +61,24 @@ impl Station {
             grip_factor: 1.0,
         }
     }
+
+    /// Every field, in declaration order: for checks that treat them
+    /// alike (all finite; equal bit for bit).
+    pub fn values(&self) -> [f64; 11] {
+        [
+            self.s_m,
+            self.x_m,
+            self.y_m,
+            self.heading_rad,
+            self.curvature_per_m,
+            self.grade,
+            self.banking_rad,
+            self.z_m,
+            self.width_left_m,
+            self.width_right_m,
+            self.grip_factor,
+        ]
+    }
 }
 
 /// A track: stations along the driven line. For a closed circuit the line

@@ -152,19 +152,7 @@ pub fn check_track(t: &Track) -> Result<(), String> {
     }
     let mut prev = -1.0;
     for (i, s) in t.stations.iter().enumerate() {
-        let vals = [
-            s.s_m,
-            s.x_m,
-            s.y_m,
-            s.heading_rad,
-            s.curvature_per_m,
-            s.grade,
-            s.banking_rad,
-            s.z_m,
-            s.width_left_m,
-            s.width_right_m,
-            s.grip_factor,
-        ];
+        let vals = s.values();
         if vals.iter().any(|v| !v.is_finite()) {
             return Err(format!("station {i} not finite: {s:?}"));
         }
