@@ -63,90 +63,106 @@ impl LateralCurve {
         self.phase(alpha).0
     }
 
-    /// `(F, phi, dphi/dalpha, d2phi/dalpha2)` at `alpha`, with
-    /// `phi = C atan(psi)`, `psi = u - E(u - atan u)`, `u = B alpha`:
-    /// `psi' = B(1 - E + E/(1+u^2))`, `psi'' = -2 B^2 E u/(1+u^2)^2`,
-    /// `phi' = C psi'/(1+psi^2)`, `phi'' = C (psi''/(1+psi^2) - 2 psi psi'^2/(1+psi^2)^2)`.
-    // Always inlined: called out of line, its five results went through
-    // memory at every one of the searches' evaluations.
+    /// `(psi, psi', psi'')` at `u = B alpha`, with `psi = u - E(u - atan u)`:
+    /// `psi' = B(1 - E + E/(1+u^2))`, `psi'' = -2 B^2 E u/(1+u^2)^2`
+    /// (`atan_u` is read only when `E != 0`).
     #[inline(always)]
-    fn phase(&self, alpha: f64) -> (f64, f64, f64, f64, f64) {
-        let u = self.b * alpha;
-        let (psi, dpsi, d2psi) = if self.e == 0.0 {
+    fn psi_terms(&self, u: f64, atan_u: f64) -> (f64, f64, f64) {
+        if self.e == 0.0 {
             (u, self.b, 0.0)
         } else {
             let iu = 1.0 / (1.0 + u * u);
             (
-                u - self.e * (u - fastmath::atan(u)),
+                u - self.e * (u - atan_u),
                 self.b * (1.0 - self.e + self.e * iu),
                 -2.0 * self.b * self.b * self.e * u * iu * iu,
             )
-        };
+        }
+    }
+
+    /// `(F, D cos phi, phi', phi'')` from `psi` with its derivatives and
+    /// `(sin phi, cos phi)`, `phi = C atan(psi)`:
+    /// `phi' = C psi'/(1+psi^2)`, `phi'' = C (psi''/(1+psi^2) - 2 psi psi'^2/(1+psi^2)^2)`.
+    #[inline(always)]
+    fn from_psi(
+        &self,
+        (psi, dpsi, d2psi): (f64, f64, f64),
+        (s, c): (f64, f64),
+    ) -> (f64, f64, f64, f64) {
         let inv = 1.0 / (1.0 + psi * psi);
-        let phi = self.c * fastmath::atan(psi);
         let dphi = self.c * dpsi * inv;
         let d2phi = self.c * inv * (d2psi - 2.0 * psi * dpsi * dpsi * inv);
-        let (s, c) = fastmath::sin_cos(phi);
-        (self.d * s, self.d * c, dphi, d2phi, s)
+        (self.d * s, self.d * c, dphi, d2phi)
+    }
+
+    /// `(F, D cos phi, dphi/dalpha, d2phi/dalpha2)` at `alpha`
+    /// ([`LateralCurve::psi_terms`], [`LateralCurve::from_psi`]).
+    // Always inlined: called out of line, its results went through
+    // memory at every one of the searches' evaluations.
+    #[inline(always)]
+    fn phase(&self, alpha: f64) -> (f64, f64, f64, f64) {
+        let u = self.b * alpha;
+        let atan_u = if self.e == 0.0 {
+            0.0
+        } else {
+            fastmath::atan(u)
+        };
+        let terms = self.psi_terms(u, atan_u);
+        let phi = self.c * fastmath::atan(terms.0);
+        self.from_psi(terms, fastmath::sin_cos(phi))
+    }
+
+    /// `(F, F', F'')` from a phase: `F' = D cos(phi) phi'`,
+    /// `F'' = D (cos(phi) phi'' - sin(phi) phi'^2)`.
+    #[inline(always)]
+    fn derivatives((f, dc, dphi, d2phi): (f64, f64, f64, f64)) -> (f64, f64, f64) {
+        (f, dc * dphi, dc * d2phi - f * dphi * dphi)
     }
 
     /// Force and slope `(F, dF/dalpha)` at slip angle `alpha`.
     #[inline]
     pub fn eval(&self, alpha: f64) -> (f64, f64) {
-        let (f, dc, dphi, _, _) = self.phase(alpha);
+        let (f, dc, dphi, _) = self.phase(alpha);
         (f, dc * dphi)
     }
 
-    /// Force, slope and curvature `(F, F', F'')` at `alpha`:
-    /// `F' = D cos(phi) phi'`, `F'' = D (cos(phi) phi'' - sin(phi) phi'^2)`.
+    /// Force, slope and curvature `(F, F', F'')` at `alpha`
+    /// ([`LateralCurve::derivatives`]).
     #[inline]
     pub fn eval2(&self, alpha: f64) -> (f64, f64, f64) {
-        let (f, dc, dphi, d2phi, _) = self.phase(alpha);
-        (f, dc * dphi, dc * d2phi - f * dphi * dphi)
+        Self::derivatives(self.phase(alpha))
     }
 }
 
 /// [`LateralCurve::eval2`] of an axle's two curves at one slip angle, the
 /// arctangents and sines of both computed as pairs
-/// ([`fastmath::atan2x`], [`fastmath::sin_cos2x`]): lane by lane the
-/// scalar code's operations, so the same bits, at about half the cost of
-/// two scalar evaluations (the searches spend most of a lap here).
+/// ([`fastmath::atan2x`], [`fastmath::sin_cos2x`]) and the rest by the
+/// scalar code's own pieces: the same bits as two scalar evaluations, for
+/// fewer instructions (the searches spend most of a lap here).
 #[inline(always)]
 fn eval2_pair(c: [&LateralCurve; 2], alpha: f64) -> [(f64, f64, f64); 2] {
     let u = [c[0].b * alpha, c[1].b * alpha];
-    let curved = c[0].e != 0.0 || c[1].e != 0.0;
-    let at_u = if curved {
+    let atan_u = if c[0].e != 0.0 || c[1].e != 0.0 {
         fastmath::atan2x(u)
     } else {
         [0.0; 2]
     };
-    let lane = |k: usize| {
-        let (b, e, u) = (c[k].b, c[k].e, u[k]);
-        if e == 0.0 {
-            (u, b, 0.0)
-        } else {
-            let iu = 1.0 / (1.0 + u * u);
-            (
-                u - e * (u - at_u[k]),
-                b * (1.0 - e + e * iu),
-                -2.0 * b * b * e * u * iu * iu,
-            )
-        }
-    };
-    let (l0, l1) = (lane(0), lane(1));
-    let psi = [l0.0, l1.0];
-    let at_psi = fastmath::atan2x(psi);
-    let phi = [c[0].c * at_psi[0], c[1].c * at_psi[1]];
-    let (sin, cos) = fastmath::sin_cos2x(phi);
-    let out = |k: usize, (psi, dpsi, d2psi): (f64, f64, f64)| {
-        let cu = c[k];
-        let inv = 1.0 / (1.0 + psi * psi);
-        let dphi = cu.c * dpsi * inv;
-        let d2phi = cu.c * inv * (d2psi - 2.0 * psi * dpsi * dpsi * inv);
-        let (f, dc) = (cu.d * sin[k], cu.d * cos[k]);
-        (f, dc * dphi, dc * d2phi - f * dphi * dphi)
-    };
-    [out(0, l0), out(1, l1)]
+    let terms = [
+        c[0].psi_terms(u[0], atan_u[0]),
+        c[1].psi_terms(u[1], atan_u[1]),
+    ];
+    let atan_psi = fastmath::atan2x([terms[0].0, terms[1].0]);
+    let (sin, cos) = fastmath::sin_cos2x([c[0].c * atan_psi[0], c[1].c * atan_psi[1]]);
+    let lane = |k: usize| LateralCurve::derivatives(c[k].from_psi(terms[k], (sin[k], cos[k])));
+    [lane(0), lane(1)]
+}
+
+/// The two curves' sum `(F, F', F'')` at `alpha`, added from 0 in order
+/// (what [`AxleCurves::sum2`] gives).
+#[inline(always)]
+fn sum2_pair(c: [&LateralCurve; 2], alpha: f64) -> (f64, f64, f64) {
+    let [(f0, g0, h0), (f1, g1, h1)] = eval2_pair(c, alpha);
+    (0.0 + f0 + f1, 0.0 + g0 + g1, 0.0 + h0 + h1)
 }
 
 /// The peak of an axle's lateral force: force [N], slip angle [rad], and
@@ -165,9 +181,9 @@ pub struct Capacity {
 /// `K = |F''^2/(4F'^2) - F'''/(6F')|`: of order `1/alpha_cap^2` on the
 /// curve's straight part and `1/(4 delta^2)` near the peak (`F'` falls
 /// as `delta`), so a step of `1e-5 delta` leaves an error near
-/// `1e-16 delta`. From a warm start the solve then mostly stops after two
-/// evaluations; with the old `1e-7 alpha_cap` it needed three (2.7 a
-/// solve on Spa).
+/// `1e-16 delta`. With [`AxleCurves::slip_warm`]'s start this took the
+/// channels' slip solves on Spa from 3.9 M to 2.5 M instructions a lap
+/// (with the old stop, `1e-7 alpha_cap`, they averaged 2.7 evaluations).
 const SLIP_TOL: f64 = 1e-5;
 
 /// Where a slip-angle solve ended, in units of its capacity: slip angle
@@ -215,8 +231,7 @@ impl AxleCurves {
     #[inline]
     fn sum2(&self, alpha: f64) -> (f64, f64, f64) {
         if let [Some(c0), Some(c1)] = &self.0 {
-            let [(f0, g0, h0), (f1, g1, h1)] = eval2_pair([c0, c1], alpha);
-            return (0.0 + f0 + f1, 0.0 + g0 + g1, 0.0 + h0 + h1);
+            return sum2_pair([c0, c1], alpha);
         }
         let mut out = (0.0, 0.0, 0.0);
         for c in self.0.iter().flatten() {
@@ -237,8 +252,8 @@ impl AxleCurves {
     /// curve (`C < 2`, `E < 1`) rises to its own peak and falls after it, so
     /// the maximum of the sum lies between the two peak slip angles. It is
     /// found by Newton's method on `F' = 0` (with `F''`), kept inside that
-    /// bracket by bisection, to a relative slip-angle step of 1e-7 (force
-    /// relative error below 1e-12). The start is `hint` (the peak of a
+    /// bracket by bisection, until a Newton step is below [`PEAK_TOL`] of
+    /// the slip angle (force relative error below 1e-11). The start is `hint` (the peak of a
     /// nearby load case) or the peak of the two curves' quadratic models
     /// about their own peaks, weighted by `D B^2` (their curvature there).
     pub fn capacity_from(&self, hint: Option<f64>) -> Capacity {
@@ -272,12 +287,9 @@ impl AxleCurves {
                 (w0 * p0 + w1 * p1) / (w0 + w1)
             }
         };
-        // The sum of the two curves, added as `sum2` adds them (from 0, in
-        // order: the same bits) without going through the options.
-        let sum2 = |a: f64| {
-            let [(f0, g0, h0), (f1, g1, h1)] = eval2_pair([&c0, &c1], a);
-            (0.0 + f0 + f1, 0.0 + g0 + g1, 0.0 + h0 + h1)
-        };
+        // The sum of the two curves as `sum2` gives it, without going
+        // through the options at every step.
+        let sum2 = |a: f64| sum2_pair([&c0, &c1], a);
         let mut best = Capacity::default();
         for _ in 0..60 {
             let (f, d1, d2) = sum2(a);
@@ -320,9 +332,9 @@ impl AxleCurves {
 
     /// Slip angle at which the axle gives `fy` on the rising branch of its
     /// curve: Halley's method on `F_in + F_out - fy`, kept inside
-    /// `[0, alpha_cap]` by bisection, until a step is below [`SLIP_TOL`] of
-    /// `alpha_cap` (a slip-angle error below 1e-13 of it up to 99.9 % of
-    /// the capacity, independent of the start in every printed digit). It starts from `hint` (a neighbouring
+    /// `[0, alpha_cap]` by bisection, until a Halley step is below
+    /// [`SLIP_TOL`] of the distance to `alpha_cap` (a bisection step: below
+    /// 1e-7 of `alpha_cap`). It starts from `hint` (a neighbouring
     /// station's slip angle) when that lies inside, else near the peak from
     /// the quadratic model `F = F_cap - k (alpha_cap - alpha)^2 / 2` (`k`
     /// from the capacity search), lower down from the slope at zero slip
