@@ -84,7 +84,7 @@ impl LateralCurve {
     /// `(sin phi, cos phi)`, `phi = C atan(psi)`:
     /// `phi' = C psi'/(1+psi^2)`, `phi'' = C (psi''/(1+psi^2) - 2 psi psi'^2/(1+psi^2)^2)`.
     #[inline(always)]
-    fn from_psi(
+    fn phase_from_psi(
         &self,
         (psi, dpsi, d2psi): (f64, f64, f64),
         (s, c): (f64, f64),
@@ -96,7 +96,7 @@ impl LateralCurve {
     }
 
     /// `(F, D cos phi, dphi/dalpha, d2phi/dalpha2)` at `alpha`
-    /// ([`LateralCurve::psi_terms`], [`LateralCurve::from_psi`]).
+    /// ([`LateralCurve::psi_terms`], [`LateralCurve::phase_from_psi`]).
     // Always inlined: called out of line, its results went through
     // memory at every one of the searches' evaluations.
     #[inline(always)]
@@ -109,7 +109,7 @@ impl LateralCurve {
         };
         let terms = self.psi_terms(u, atan_u);
         let phi = self.c * fastmath::atan(terms.0);
-        self.from_psi(terms, fastmath::sin_cos(phi))
+        self.phase_from_psi(terms, fastmath::sin_cos(phi))
     }
 
     /// `(F, F', F'')` from a phase: `F' = D cos(phi) phi'`,
@@ -153,7 +153,8 @@ fn eval2_pair(c: [&LateralCurve; 2], alpha: f64) -> [(f64, f64, f64); 2] {
     ];
     let atan_psi = fastmath::atan2x([terms[0].0, terms[1].0]);
     let (sin, cos) = fastmath::sin_cos2x([c[0].c * atan_psi[0], c[1].c * atan_psi[1]]);
-    let lane = |k: usize| LateralCurve::derivatives(c[k].from_psi(terms[k], (sin[k], cos[k])));
+    let lane =
+        |k: usize| LateralCurve::derivatives(c[k].phase_from_psi(terms[k], (sin[k], cos[k])));
     [lane(0), lane(1)]
 }
 
