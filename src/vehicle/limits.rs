@@ -74,10 +74,11 @@ fn lateral_ok(
     hints: &mut Hints,
     curves: impl FnOnce() -> AxleCurves,
 ) -> bool {
-    if fy <= d[0].max(d[1]) {
+    let (lo, hi) = peak_bounds(d);
+    if fy <= lo {
         return true;
     }
-    if fy > d[0] + d[1] {
+    if fy > hi {
         return false;
     }
     hints.evaluations += 1;
@@ -704,7 +705,14 @@ const EDGE_TOL_MPS2: f64 = 1e-6;
 /// `max(D_in, D_out) <= capacity <= D_in + D_out`.
 #[inline]
 fn capacity_bounds(curves: &AxleCurves) -> (f64, f64) {
-    let d = curves.0.map(|c| c.map(|c| c.d).unwrap_or(0.0));
+    peak_bounds(curves.0.map(|c| c.map(|c| c.d).unwrap_or(0.0)))
+}
+
+/// Bounds of an axle's capacity from its two tyres' lateral peaks `d`
+/// (each curve is positive for positive slip, and peaks once):
+/// `(max(d_in, d_out), d_in + d_out)`.
+#[inline(always)]
+fn peak_bounds(d: [f64; 2]) -> (f64, f64) {
     (d[0].max(d[1]), d[0] + d[1])
 }
 
@@ -725,7 +733,8 @@ fn smaller_margin(
             Some(c) if scale[i][j] > 0.0 => c.d * scale[i][j],
             _ => 0.0,
         });
-        (d[0].max(d[1]) - fy[i], d[0] + d[1] - fy[i])
+        let (lo, hi) = peak_bounds(d);
+        (lo - fy[i], hi - fy[i])
     });
     // A function rather than a closure: the closure stayed out of line.
     #[inline(always)]
