@@ -138,15 +138,22 @@ pub fn sin_cos2x(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let (a, b) = (sin_cos(x[0]), sin_cos(x[1]));
-        ([a.0, b.0], [a.1, b.1])
+        sin_cos_each(x)
     }
 }
 
+/// [`sin_cos`] of each argument in turn, as `sin_cos2x` returns them:
+/// the path without the vector unit, or for arguments it does not take.
+#[inline]
+fn sin_cos_each(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+    let (a, b) = (sin_cos(x[0]), sin_cos(x[1]));
+    ([a.0, b.0], [a.1, b.1])
+}
+
 /// The two-lane versions on SSE2, which every x86-64 processor has (part
-/// of the target's baseline, so no runtime detection). Each step is the scalar code's IEEE operation in both lanes,
-/// nothing fused or reordered; branches become selects of values computed
-/// in both lanes.
+/// of the target's baseline, so no runtime detection). Each step is the
+/// scalar code's IEEE operation in both lanes, nothing fused or
+/// reordered; branches become selects of values computed in both lanes.
 #[cfg(target_arch = "x86_64")]
 mod sse2 {
     use super::*;
@@ -227,8 +234,7 @@ mod sse2 {
     pub fn sin_cos(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
         let ok = |v: f64| v.abs() < 1e6;
         if !(ok(x[0]) && ok(x[1])) {
-            let (a, b) = (super::sin_cos(x[0]), super::sin_cos(x[1]));
-            return ([a.0, b.0], [a.1, b.1]);
+            return sin_cos_each(x);
         }
         let xv = pd(x);
         let a = _mm_andnot_pd(splat(-0.0), xv);
