@@ -353,13 +353,23 @@ mod avx2 {
 mod tests {
     use super::*;
 
+    /// The AVX2 lanes to compare with the portable ones, or `None` (and a
+    /// line saying the test skipped) on a processor without AVX2.
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_or_skip() -> Option<Avx2> {
+        let v = Avx2::detect();
+        if v.is_none() {
+            eprintln!("no AVX2 here: nothing to compare");
+        }
+        v
+    }
+
     /// The AVX2 row transpose and truncation are the portable ones.
     #[test]
     fn the_vector_rows_and_indices_are_the_portable_ones() {
         #[cfg(target_arch = "x86_64")]
         {
-            let Some(v) = Avx2::detect() else {
-                eprintln!("no AVX2 here: nothing to compare");
+            let Some(v) = avx2_or_skip() else {
                 return;
             };
             let table: Vec<[f64; 8]> = (0..16)
@@ -400,8 +410,7 @@ mod tests {
     fn the_vector_lanes_are_the_portable_lanes() {
         #[cfg(target_arch = "x86_64")]
         {
-            let Some(v) = Avx2::detect() else {
-                eprintln!("no AVX2 here: nothing to compare");
+            let Some(v) = avx2_or_skip() else {
                 return;
             };
             let specials = [
