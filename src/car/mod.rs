@@ -12,7 +12,7 @@ pub use powertrain::{Differential, DriveState, Gear, Layout, Powertrain};
 pub use tyre::{Tyre, TyreParams};
 
 use crate::InputError;
-use reader::{Range, Reader};
+use reader::{Key, Range, Reader};
 
 /// The embedded cars: `(file name, TOML text)`. The first is the default.
 pub const EMBEDDED_CARS: &[(&str, &str)] = &[
@@ -695,30 +695,32 @@ fn merge(
     Ok(())
 }
 
-fn tyre_params(r: &Reader, axle: &str) -> Result<TyreParams, InputError> {
-    let k = |name: &str| [format!("tyre.{axle}.{name}"), format!("tyre.{name}")];
-    let get = |name: &str, default: Option<f64>, range: Range| -> Result<f64, InputError> {
-        let keys = k(name);
-        r.mark_used(&keys[1]);
-        r.f64_first(&[keys[0].as_str(), keys[1].as_str()], default, range)
+fn tyre_params(r: &Reader, axle: &'static str) -> Result<TyreParams, InputError> {
+    // The keys as values, not text: a car is built per probe of the
+    // troubleshooter's remedy search.
+    let own = |name| Key::Tyre {
+        axle: Some(axle),
+        name,
     };
-    let pair = |name: &str, default: Option<[f64; 2]>| -> Result<[f64; 2], InputError> {
-        r.mark_used(&k(name)[1]);
-        for key in k(name) {
-            if let Some(v) = r.list(&key, Range::FINITE, 2)? {
+    let both = |name| Key::Tyre { axle: None, name };
+    let get = |name: &'static str, default: Option<f64>, range: Range| -> Result<f64, InputError> {
+        r.mark_used(both(name));
+        r.f64_first(&[own(name), both(name)], default, range)
+    };
+    let pair = |name: &'static str, default: Option<[f64; 2]>| -> Result<[f64; 2], InputError> {
+        r.mark_used(both(name));
+        for key in [own(name), both(name)] {
+            if let Some(v) = r.list(key, Range::FINITE, 2)? {
                 if v.len() != 2 {
-                    return Err(r.err(
-                        &key,
-                        format!("expected [c0, c1], found {} entries", v.len()),
-                    ));
+                    return Err(r.err(key, format!("expected [c0, c1], found {} entries", v.len())));
                 }
                 if v[0] <= 0.0 {
-                    return Err(r.err(&key, format!("c0 = {} must be > 0", v[0])));
+                    return Err(r.err(key, format!("c0 = {} must be > 0", v[0])));
                 }
                 return Ok([v[0], v[1]]);
             }
         }
-        default.ok_or_else(|| r.err(&k(name)[0], "missing; expected [c0, c1] with c0 > 0"))
+        default.ok_or_else(|| r.err(own(name), "missing; expected [c0, c1] with c0 > 0"))
     };
     let t = TyreParams {
         radius_m: get("radius_m", None, Range::open_closed(0.1, 1.0))?,
@@ -773,10 +775,8 @@ fn tyre_params(r: &Reader, axle: &str) -> Result<TyreParams, InputError> {
         t.mu_y + 2.0 * t.load_sensitivity_per_n * t.nominal_load_n,
     );
     if mu_lo <= 0.0 || mu_hi <= 0.0 {
-        let keys = k("load_sensitivity_per_n");
-        let key = if r.has(&keys[0]) { &keys[0] } else { &keys[1] };
         return Err(r.err(
-            key,
+            tyre_key(r, axle, "load_sensitivity_per_n"),
             format!(
                 "{} gives mu_y(Fz) = mu_y + s (Fz - Fz0) = {:.3} at no load and {:.3} at 3 x nominal_load_n \
                  ({:.0} N); friction must stay > 0: allowed ({:.3e}, {:.3e}) for this tyre",
@@ -799,10 +799,8 @@ fn tyre_params(r: &Reader, axle: &str) -> Result<TyreParams, InputError> {
     ] {
         let slope = c[0] + c[1] * fz_top;
         if slope <= 0.0 {
-            let keys = k(name);
-            let key = if r.has(&keys[0]) { &keys[0] } else { &keys[1] };
             return Err(r.err(
-                key,
+                tyre_key(r, axle, name),
                 format!(
                     "[{}, {}] gives C(Fz) = c0 Fz + c1 Fz^2 <= 0 below 3 x nominal_load_n = {fz_top:.0} N; c1 must be > {:.3e}",
                     c[0],
@@ -858,12 +856,15 @@ fn check_gearing(r: &Reader, p: &Powertrain, radius_m: f64) -> Result<(), InputE
 
 /// The key an axle's tyre value was read from: `tyre.AXLE.name` when the
 /// file has it, otherwise `tyre.name`.
-fn tyre_key(r: &Reader, axle: &str, name: &str) -> String {
-    let own = format!("tyre.{axle}.{name}");
-    if r.has(&own) {
+fn tyre_key<'k>(r: &Reader, axle: &'k str, name: &'k str) -> Key<'k> {
+    let own = Key::Tyre {
+        axle: Some(axle),
+        name,
+    };
+    if r.has(own) {
         own
     } else {
-        format!("tyre.{name}")
+        Key::Tyre { axle: None, name }
     }
 }
 
@@ -879,11 +880,12 @@ fn check_tyre_range(
 ) -> Result<(), InputError> {
     use tyre::{LOAD_RANGE_FACTOR, LoadRangeFault, PEAK_SLIP_RANGE_DEG};
     let top = LOAD_RANGE_FACTOR * static_load_n;
-    let key = tyre_key(r, axle, "cornering_stiffness_per_rad");
+    // Looked up only for a message.
+    let key = || tyre_key(r, axle, "cornering_stiffness_per_rad");
     match t.check_load_range(top) {
         Ok(()) => Ok(()),
         Err(LoadRangeFault::StiffnessStopsIncreasing { load_n }) => Err(r.err(
-            &key,
+            key(),
             format!(
                 "[{}, {}] gives C(Fz) = c0 Fz + c1 Fz^2 that stops increasing at {load_n:.0} N, below {LOAD_RANGE_FACTOR} x the {axle} static wheel load ({top:.0} N); c1 must be >= {:.3e}",
                 t.cornering_stiffness_per_rad[0],
@@ -892,7 +894,7 @@ fn check_tyre_range(
             ),
         )),
         Err(LoadRangeFault::PeakSlip { load_n, peak_deg }) => Err(r.err(
-            &key,
+            key(),
             format!(
                 "the {axle} tyre's peak-grip slip angle is {peak_deg:.1} deg at {load_n:.0} N, outside ({}, {}) deg over 0-{top:.0} N ({LOAD_RANGE_FACTOR} x its static wheel load); it is x*/B with B = C(Fz)/(shape_factor x mu_y(Fz) Fz), so check this stiffness against `{}`, `{}` and `{}`",
                 PEAK_SLIP_RANGE_DEG.0,
@@ -926,7 +928,8 @@ fn check_sections(file: &str, doc: &toml::Table) -> Result<(), InputError> {
         }
     }
     for axle in ["front", "rear"] {
-        if let Some(v) = reader::lookup(doc, &format!("tyre.{axle}")).filter(|v| !v.is_table()) {
+        let tyre = doc.get("tyre").and_then(toml::Value::as_table);
+        if let Some(v) = tyre.and_then(|t| t.get(axle)).filter(|v| !v.is_table()) {
             return Err(InputError::new(
                 file,
                 format!("key `tyre.{axle}`"),
@@ -1122,11 +1125,11 @@ fn read_setup(
     tyre_front: &TyreParams,
     tyre_rear: &TyreParams,
 ) -> Result<Setup, InputError> {
-    let setup_key = |p: &str| -> Result<f64, InputError> {
+    let setup_key = |p: &'static str| -> Result<f64, InputError> {
         let spec = param_spec(p).expect("setup key has a spec");
         r.f64(p, Range::closed(spec.min, spec.max))
     };
-    let setup_opt = |p: &str, d: f64| -> Result<f64, InputError> {
+    let setup_opt = |p: &'static str, d: f64| -> Result<f64, InputError> {
         let spec = param_spec(p).expect("setup key has a spec");
         r.f64_or(p, d, Range::closed(spec.min, spec.max))
     };

@@ -5,7 +5,7 @@
 
 use crate::InputError;
 use std::cell::RefCell;
-use std::collections::{BTreeSet, HashSet};
+use std::collections::BTreeSet;
 
 /// An allowed interval for a number. `min_open`/`max_open` exclude the bound.
 #[derive(Debug, Clone, Copy)]
@@ -102,17 +102,69 @@ impl Range {
     }
 }
 
+/// A key as messages name it, put into words only when a message or the
+/// unknown-key suggestion needs it: a car is built for every probe of the
+/// troubleshooter's remedy search, and formatting every key it reads
+/// (twice for each tyre key) was most of the cost of a build.
+#[derive(Debug, Clone, Copy)]
+pub enum Key<'k> {
+    /// A dotted path as written: `mass.total_kg`.
+    Path(&'k str),
+    /// A tyre key: `tyre.AXLE.NAME` for one axle, `tyre.NAME` (`axle`
+    /// None) for both.
+    Tyre {
+        axle: Option<&'k str>,
+        name: &'k str,
+    },
+}
+
+impl<'k> From<&'k str> for Key<'k> {
+    fn from(path: &'k str) -> Self {
+        Key::Path(path)
+    }
+}
+
+impl<'k> From<&'k String> for Key<'k> {
+    fn from(path: &'k String) -> Self {
+        Key::Path(path)
+    }
+}
+
+impl std::fmt::Display for Key<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Key::Path(p) => f.write_str(p),
+            Key::Tyre {
+                axle: Some(a),
+                name,
+            } => write!(f, "tyre.{a}.{name}"),
+            Key::Tyre { axle: None, name } => write!(f, "tyre.{name}"),
+        }
+    }
+}
+
+/// Entry `i` of the list at a key, `KEY[i]`, for messages.
+struct Indexed<'k>(Key<'k>, usize);
+
+impl std::fmt::Display for Indexed<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}[{}]", self.0, self.1)
+    }
+}
+
 pub struct Reader<'a> {
     pub file: &'a str,
     root: &'a toml::Table,
+    /// `[tyre]`, when it is a table: every tyre key is read under it.
+    tyre: Option<&'a toml::Table>,
     /// The values read, by address in `root` (which this reader borrows,
-    /// so they cannot move): a car is built for every trial of the
-    /// troubleshooter's remedies, and keeping the keys' text cost two
-    /// string allocations a lookup (19 % of a diagnosis).
-    used: RefCell<HashSet<*const toml::Value>>,
-    /// Every key looked up, present or not, one a line: the known keys an
-    /// unknown one is compared with for a suggestion (read only then).
-    asked: RefCell<String>,
+    /// so they cannot move), in the order read, repeats included; sorted
+    /// only by [`Reader::finish`]. (A hash set of the keys' text, then of
+    /// the addresses, cost more than the rest of a build.)
+    used: RefCell<Vec<*const toml::Value>>,
+    /// Every key looked up, present or not: the known keys an unknown one
+    /// is compared with for a suggestion (put into words only then).
+    asked: RefCell<Vec<Key<'a>>>,
 }
 
 fn type_name(v: &toml::Value) -> &'static str {
@@ -129,13 +181,24 @@ fn type_name(v: &toml::Value) -> &'static str {
 
 /// Look up a dotted key in a table.
 pub fn lookup<'t>(root: &'t toml::Table, key: &str) -> Option<&'t toml::Value> {
-    let mut parts = key.split('.');
-    let first = parts.next()?;
-    let mut cur = root.get(first)?;
-    for p in parts {
-        cur = cur.as_table()?.get(p)?;
+    // Split at the dots by hand: `str::split` costs more than the lookups
+    // for keys this short.
+    let mut rest = key;
+    let mut cur: Option<&'t toml::Table> = Some(root);
+    loop {
+        let (part, tail) = match rest.as_bytes().iter().position(|&b| b == b'.') {
+            Some(i) => (&rest[..i], Some(&rest[i + 1..])),
+            None => (rest, None),
+        };
+        let v = cur?.get(part)?;
+        match tail {
+            None => return Some(v),
+            Some(t) => {
+                cur = v.as_table();
+                rest = t;
+            }
+        }
     }
-    Some(cur)
 }
 
 /// A TOML value as a number (integers are accepted for floats).
@@ -152,44 +215,53 @@ impl<'a> Reader<'a> {
         Reader {
             file,
             root,
-            used: RefCell::new(HashSet::new()),
-            asked: RefCell::new(String::new()),
+            tyre: root.get("tyre").and_then(toml::Value::as_table),
+            used: RefCell::new(Vec::with_capacity(128)),
+            asked: RefCell::new(Vec::with_capacity(128)),
         }
     }
 
-    pub fn err(&self, key: &str, message: impl Into<String>) -> InputError {
+    pub fn err(&self, key: impl std::fmt::Display, message: impl Into<String>) -> InputError {
         InputError::new(self.file, format!("key `{key}`"), message)
     }
 
-    fn ask(&self, key: &str) {
-        let mut asked = self.asked.borrow_mut();
-        asked.push_str(key);
-        asked.push('\n');
+    /// The value at a key, without recording anything.
+    fn find(&self, key: Key<'_>) -> Option<&'a toml::Value> {
+        match key {
+            Key::Path(p) => lookup(self.root, p),
+            Key::Tyre { axle: None, name } => self.tyre?.get(name),
+            Key::Tyre {
+                axle: Some(a),
+                name,
+            } => self.tyre?.get(a)?.as_table()?.get(name),
+        }
     }
 
-    fn get(&self, key: &str) -> Option<&'a toml::Value> {
-        self.ask(key);
-        let v = lookup(self.root, key);
+    fn get(&self, key: Key<'a>) -> Option<&'a toml::Value> {
+        self.asked.borrow_mut().push(key);
+        let v = self.find(key);
         if let Some(v) = v {
-            self.used.borrow_mut().insert(v as *const toml::Value);
+            self.used.borrow_mut().push(v as *const toml::Value);
         }
         v
     }
 
     /// Count a key as known even when another key took its place (a
     /// `tyre.X` overridden by both `tyre.front.X` and `tyre.rear.X`).
-    pub fn mark_used(&self, key: &str) {
-        self.ask(key);
-        if let Some(v) = lookup(self.root, key) {
-            self.used.borrow_mut().insert(v as *const toml::Value);
-        }
+    pub fn mark_used(&self, key: impl Into<Key<'a>>) {
+        self.get(key.into());
     }
 
-    pub fn has(&self, key: &str) -> bool {
-        lookup(self.root, key).is_some()
+    pub fn has<'k>(&self, key: impl Into<Key<'k>>) -> bool {
+        self.find(key.into()).is_some()
     }
 
-    fn number(&self, key: &str, v: &toml::Value, range: Range) -> Result<f64, InputError> {
+    fn number(
+        &self,
+        key: &dyn std::fmt::Display,
+        v: &toml::Value,
+        range: Range,
+    ) -> Result<f64, InputError> {
         let show = |x: f64| {
             if x != 0.0 && x.is_finite() && (x.abs() >= 1e7 || x.abs() < 1e-4) {
                 format!("{x:e}")
@@ -217,9 +289,10 @@ impl<'a> Reader<'a> {
     }
 
     /// A required number in `range`.
-    pub fn f64(&self, key: &str, range: Range) -> Result<f64, InputError> {
+    pub fn f64(&self, key: impl Into<Key<'a>>, range: Range) -> Result<f64, InputError> {
+        let key = key.into();
         match self.get(key) {
-            Some(v) => self.number(key, v, range),
+            Some(v) => self.number(&key, v, range),
             None => Err(self.err(
                 key,
                 format!("missing; expected a number in {}", range.describe()),
@@ -228,15 +301,25 @@ impl<'a> Reader<'a> {
     }
 
     /// An optional number in `range`.
-    pub fn opt_f64(&self, key: &str, range: Range) -> Result<Option<f64>, InputError> {
+    pub fn opt_f64(
+        &self,
+        key: impl Into<Key<'a>>,
+        range: Range,
+    ) -> Result<Option<f64>, InputError> {
+        let key = key.into();
         match self.get(key) {
-            Some(v) => self.number(key, v, range).map(Some),
+            Some(v) => self.number(&key, v, range).map(Some),
             None => Ok(None),
         }
     }
 
     /// A number with a default.
-    pub fn f64_or(&self, key: &str, default: f64, range: Range) -> Result<f64, InputError> {
+    pub fn f64_or(
+        &self,
+        key: impl Into<Key<'a>>,
+        default: f64,
+        range: Range,
+    ) -> Result<f64, InputError> {
         Ok(self.opt_f64(key, range)?.unwrap_or(default))
     }
 
@@ -244,12 +327,12 @@ impl<'a> Reader<'a> {
     /// falling back to `tyre.X`).
     pub fn f64_first(
         &self,
-        keys: &[&str],
+        keys: &[Key<'a>],
         default: Option<f64>,
         range: Range,
     ) -> Result<f64, InputError> {
         for k in keys {
-            if let Some(v) = self.get(k) {
+            if let Some(v) = self.get(*k) {
                 return self.number(k, v, range);
             }
         }
@@ -262,7 +345,8 @@ impl<'a> Reader<'a> {
         }
     }
 
-    pub fn string(&self, key: &str) -> Result<Option<String>, InputError> {
+    pub fn string(&self, key: impl Into<Key<'a>>) -> Result<Option<String>, InputError> {
+        let key = key.into();
         match self.get(key) {
             Some(toml::Value::String(s)) => Ok(Some(s.clone())),
             Some(v) => Err(self.err(key, format!("expected a string, found {}", type_name(v)))),
@@ -273,10 +357,11 @@ impl<'a> Reader<'a> {
     /// One of a fixed set of words.
     pub fn choice(
         &self,
-        key: &str,
+        key: impl Into<Key<'a>>,
         allowed: &[&str],
         default: Option<&str>,
     ) -> Result<String, InputError> {
+        let key = key.into();
         match self.string(key)? {
             Some(s) => {
                 if allowed.contains(&s.as_str()) {
@@ -305,10 +390,11 @@ impl<'a> Reader<'a> {
     /// A list of numbers, each in `range`, with at least `min_len` entries.
     pub fn list(
         &self,
-        key: &str,
+        key: impl Into<Key<'a>>,
         range: Range,
         min_len: usize,
     ) -> Result<Option<Vec<f64>>, InputError> {
+        let key = key.into();
         let v = match self.get(key) {
             Some(v) => v,
             None => return Ok(None),
@@ -327,7 +413,7 @@ impl<'a> Reader<'a> {
         }
         arr.iter()
             .enumerate()
-            .map(|(i, e)| self.number(&format!("{key}[{i}]"), e, range))
+            .map(|(i, e)| self.number(&Indexed(key, i), e, range))
             .collect::<Result<Vec<_>, _>>()
             .map(Some)
     }
@@ -335,11 +421,12 @@ impl<'a> Reader<'a> {
     /// A list of `[x, y]` pairs.
     pub fn pairs(
         &self,
-        key: &str,
+        key: impl Into<Key<'a>>,
         rx: Range,
         ry: Range,
         min_len: usize,
     ) -> Result<Option<Vec<[f64; 2]>>, InputError> {
+        let key = key.into();
         let v = match self.get(key) {
             Some(v) => v,
             None => return Ok(None),
@@ -358,7 +445,7 @@ impl<'a> Reader<'a> {
         }
         let mut out = Vec::with_capacity(arr.len());
         for (i, e) in arr.iter().enumerate() {
-            let k = format!("{key}[{i}]");
+            let k = Indexed(key, i);
             let pair = e
                 .as_array()
                 .filter(|p| p.len() == 2)
@@ -375,13 +462,15 @@ impl<'a> Reader<'a> {
     /// A table not named in `allowed_tables` must hold a value that was
     /// read somewhere below it, or it is reported as one unknown key.
     pub fn finish(&self, allowed_tables: &[&str]) -> Result<(), InputError> {
-        let used = self.used.borrow();
+        let mut used = self.used.borrow_mut();
+        used.sort_unstable();
+        used.dedup();
         let unknown = first_unread(self.root, "", allowed_tables, &used);
         if let Some(k) = unknown {
             // Sorted and deduplicated, the order the suggestion's ties
             // were always broken in.
-            let asked = self.asked.borrow();
-            let known: BTreeSet<&str> = asked.lines().collect();
+            let asked: Vec<String> = self.asked.borrow().iter().map(Key::to_string).collect();
+            let known: BTreeSet<&str> = asked.iter().map(String::as_str).collect();
             return Err(InputError::new(
                 self.file,
                 format!("key `{k}`"),
@@ -395,6 +484,11 @@ impl<'a> Reader<'a> {
     }
 }
 
+/// Whether `v` is one of the values read (`used` sorted).
+fn was_read(used: &[*const toml::Value], v: &toml::Value) -> bool {
+    used.binary_search(&(v as *const toml::Value)).is_ok()
+}
+
 /// The first key of `t` (depth-first, as a dotted path after `prefix`)
 /// that was present but never read: a leaf not in `used`, or a table not in
 /// `allowed` with no read value anywhere below it.
@@ -402,7 +496,7 @@ fn first_unread(
     t: &toml::Table,
     prefix: &str,
     allowed: &[&str],
-    used: &HashSet<*const toml::Value>,
+    used: &[*const toml::Value],
 ) -> Option<String> {
     for (k, v) in t {
         let key = || {
@@ -422,7 +516,7 @@ fn first_unread(
                     return Some(u);
                 }
             }
-            _ if !used.contains(&(v as *const toml::Value)) => return Some(key()),
+            _ if !was_read(used, v) => return Some(key()),
             _ => {}
         }
     }
@@ -430,10 +524,10 @@ fn first_unread(
 }
 
 /// Whether any value below `t` was read.
-fn any_read(t: &toml::Table, used: &HashSet<*const toml::Value>) -> bool {
+fn any_read(t: &toml::Table, used: &[*const toml::Value]) -> bool {
     t.values().any(|v| match v {
         toml::Value::Table(sub) => any_read(sub, used),
-        _ => used.contains(&(v as *const toml::Value)),
+        _ => was_read(used, v),
     })
 }
 
