@@ -158,6 +158,98 @@ impl Powertrain {
         best
     }
 
+    /// [`Powertrain::drive`]'s gear at each of the speeds `i step` for
+    /// `i < n`, found in one sweep with the same arithmetic, so the same
+    /// gears (the vehicle model builds this table per car, and the
+    /// troubleshooter builds a model per probe of its remedy search):
+    ///
+    /// - a gear past the shift rpm stays past it at every higher speed, so
+    ///   the sweep stops looking at it;
+    /// - a gear's engine speed only grows, so its place on the torque
+    ///   curve is carried forward instead of searched from the start;
+    /// - a gear is not evaluated where even the curve's highest torque
+    ///   would not beat the best gear so far: `drive` keeps the first gear
+    ///   of the highest `F / (1 + f)`, and that figure at the highest
+    ///   torque, put through the same operations, bounds it exactly
+    ///   (rounding is monotonic; an interpolated torque is at most one ulp
+    ///   above the highest point).
+    pub fn best_gears(&self, step_mps: f64, n: usize, tyre_radius_m: f64) -> Vec<u8> {
+        struct Sweep {
+            ratio: f64,
+            mass_factor: f64,
+            /// `F / (1 + f)` at the highest torque (infinite: no bound).
+            bound: f64,
+            /// The first torque-curve window its rpm can still be in.
+            window: usize,
+        }
+        let c = &self.torque_curve_rpm_nm;
+        let gears = self.gear_ratios.len();
+        let t_top = c.iter().map(|p| p[1]).fold(0.0, f64::max).next_up();
+        let bounded = c.iter().all(|p| p[1].is_finite() && p[1] >= 0.0)
+            && self.efficiency >= 0.0
+            && tyre_radius_m > 0.0;
+        let mut sweep: Vec<Sweep> = (0..gears)
+            .map(|i| {
+                let ratio = self.gear_ratios[i] * self.final_drive;
+                let mass_factor = self.rotating_mass_factor.get(i).copied().unwrap_or(0.0);
+                let bound = if bounded && ratio > 0.0 && 1.0 + mass_factor > 0.0 {
+                    t_top * ratio * self.efficiency / tyre_radius_m / (1.0 + mass_factor)
+                } else {
+                    f64::INFINITY
+                };
+                Sweep {
+                    ratio,
+                    mass_factor,
+                    bound,
+                    window: 0,
+                }
+            })
+            .collect();
+        // Gears below `live` are past the shift rpm for good.
+        let mut live = 0;
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let v_mps = k as f64 * step_mps;
+            // The best gear so far and its `F / (1 + f)`.
+            let mut best: Option<(usize, f64)> = None;
+            for (i, g) in sweep.iter_mut().enumerate().skip(live) {
+                if best.is_some_and(|(_, q)| g.bound <= q) {
+                    continue;
+                }
+                let rpm =
+                    v_mps.max(0.0) * g.ratio / tyre_radius_m * 60.0 / (2.0 * std::f64::consts::PI);
+                if rpm > self.shift_rpm + 1e-9 {
+                    if i == live {
+                        live += 1;
+                    }
+                    continue;
+                }
+                // `torque_nm(rpm)`, its window search resumed where it stopped.
+                let t = if rpm <= c[0][0] {
+                    c[0][1]
+                } else {
+                    while g.window + 1 < c.len() && rpm > c[g.window + 1][0] {
+                        g.window += 1;
+                    }
+                    match c.get(g.window + 1) {
+                        Some(b) => {
+                            let a = c[g.window];
+                            let f = (rpm - a[0]) / (b[0] - a[0]);
+                            a[1] + f * (b[1] - a[1])
+                        }
+                        None => c[c.len() - 1][1],
+                    }
+                };
+                let q = t * g.ratio * self.efficiency / tyre_radius_m / (1.0 + g.mass_factor);
+                if best.is_none_or(|(_, bq)| q > bq) {
+                    best = Some((i, q));
+                }
+            }
+            out.push(best.map_or(gears as u8, |(i, _)| (i + 1) as u8));
+        }
+        out
+    }
+
     /// Share of drive force to the front axle for the layout.
     pub fn front_share(&self) -> f64 {
         match self.layout {

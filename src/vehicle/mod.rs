@@ -322,6 +322,14 @@ pub struct VehicleModel {
 /// Speed resolution of the gear table [m/s].
 const GEAR_TABLE_STEP_MPS: f64 = 0.25;
 
+/// The best gear ([`Powertrain::drive`]) at every [`GEAR_TABLE_STEP_MPS`]
+/// from rest to two steps past the gearing's top speed.
+fn gear_table(p: &Powertrain, tyre_radius_m: f64) -> Vec<u8> {
+    let top = p.max_speed_mps(tyre_radius_m);
+    let n = (top / GEAR_TABLE_STEP_MPS).ceil() as usize + 2;
+    p.best_gears(GEAR_TABLE_STEP_MPS, n, tyre_radius_m)
+}
+
 /// The state of the car at one speed and lateral acceleration on one road,
 /// before the longitudinal acceleration is chosen: stages 1 (speed) and 2
 /// (lateral) of the staged evaluation.
@@ -483,17 +491,7 @@ impl VehicleModel {
             drive_front_share: car.powertrain.front_share(),
             locking: car.powertrain.locking(),
             gearing_top_speed_mps: car.powertrain.max_speed_mps(car.tyre_rear.radius_m),
-            gear_table: {
-                let top = car.powertrain.max_speed_mps(car.tyre_rear.radius_m);
-                let n = (top / GEAR_TABLE_STEP_MPS).ceil() as usize + 2;
-                (0..n)
-                    .map(|i| {
-                        car.powertrain
-                            .drive(i as f64 * GEAR_TABLE_STEP_MPS, car.tyre_rear.radius_m)
-                            .gear
-                    })
-                    .collect()
-            },
+            gear_table: gear_table(&car.powertrain, car.tyre_rear.radius_m),
             gears: (0..car.powertrain.gear_ratios.len())
                 .map(|i| car.powertrain.gear(i))
                 .collect(),
@@ -1223,6 +1221,203 @@ mod tests {
             for k in 0..m.gear_table.len() {
                 let v = k as f64 * GEAR_TABLE_STEP_MPS;
                 assert_eq!(m.drive(v), p.drive(v, r), "{name} v {v}");
+            }
+        }
+    }
+
+    /// The gear table as it was first built: [`Powertrain::drive`]'s full
+    /// search at every table speed.
+    fn gear_table_by_search(p: &Powertrain, r: f64, step: f64, n: usize) -> Vec<u8> {
+        (0..n).map(|i| p.drive(i as f64 * step, r).gear).collect()
+    }
+
+    /// Every car file shipped in `cars/` and every embedded car.
+    fn shipped_cars() -> Vec<(String, Car)> {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cars");
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .expect("cars/ exists")
+            .map(|e| e.expect("dir entry").path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        files.sort();
+        let mut cars: Vec<(String, Car)> = files
+            .iter()
+            .map(|f| {
+                let text = std::fs::read_to_string(f).expect("car file reads");
+                let name = f.display().to_string();
+                let car = CarSpec::from_str(&name, &text).unwrap().build().unwrap();
+                (name, car)
+            })
+            .collect();
+        assert!(cars.len() >= 5, "expected the shipped cars in {dir:?}");
+        for (n, _) in crate::car::EMBEDDED_CARS {
+            cars.push((
+                n.to_string(),
+                CarSpec::embedded(n).unwrap().build().unwrap(),
+            ));
+        }
+        cars
+    }
+
+    /// Gearings the shipped cars do not have: ties between gears, a torque
+    /// dip that makes a lower gear win again above a higher one, a curve of
+    /// one point and of many, no thrust at all, no rotating-mass factors,
+    /// a shift rpm inside the curve, other final drives and tyre radii.
+    fn edited_gearings(p: &Powertrain, r: f64) -> Vec<(String, Powertrain, f64)> {
+        let mut out = vec![("as shipped".to_string(), p.clone(), r)];
+        let mut edit = |what: &str, f: &dyn Fn(&mut Powertrain), r: f64| {
+            let mut q = p.clone();
+            f(&mut q);
+            out.push((what.to_string(), q, r));
+        };
+        edit("final drive x0.8", &|q| q.final_drive *= 0.8, r);
+        edit("final drive x1.3", &|q| q.final_drive *= 1.3, r);
+        edit("radius x1.1", &|_| {}, r * 1.1);
+        edit("no mass factors", &|q| q.rotating_mass_factor.clear(), r);
+        edit(
+            "mass factors reversed",
+            &|q| q.rotating_mass_factor.reverse(),
+            r,
+        );
+        edit(
+            "heavy first gears",
+            &|q| {
+                for (i, f) in q.rotating_mass_factor.iter_mut().enumerate() {
+                    *f = 1.5 / (i + 1) as f64;
+                }
+            },
+            r,
+        );
+        edit(
+            "torque dip",
+            &|q| {
+                let c = &mut q.torque_curve_rpm_nm;
+                let mid = c.len() / 2;
+                c[mid][1] *= 0.3;
+            },
+            r,
+        );
+        edit("one-point curve", &|q| q.torque_curve_rpm_nm.truncate(1), r);
+        edit(
+            "flat curve (ties without mass factors)",
+            &|q| {
+                for pt in q.torque_curve_rpm_nm.iter_mut() {
+                    pt[1] = 300.0;
+                }
+                q.rotating_mass_factor.clear();
+            },
+            r,
+        );
+        edit("no thrust", &|q| q.efficiency = 0.0, r);
+        edit(
+            "two equal gears",
+            &|q| {
+                q.gear_ratios[1] = q.gear_ratios[0];
+                q.rotating_mass_factor.clear();
+            },
+            r,
+        );
+        edit(
+            "shift inside the curve",
+            &|q| {
+                let c = &q.torque_curve_rpm_nm;
+                q.shift_rpm = 0.5 * (c[0][0] + c[c.len() - 1][0]);
+            },
+            r,
+        );
+        edit(
+            "many-point wavy curve",
+            &|q| {
+                let (lo, hi) = (q.torque_curve_rpm_nm[0][0], q.shift_rpm + 500.0);
+                let mut x: u64 = 12345;
+                q.torque_curve_rpm_nm = (0..40)
+                    .map(|i| {
+                        x = x
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
+                        let t = 100.0 + (x >> 40) as f64 / (1u64 << 24) as f64 * 400.0;
+                        [lo + (hi - lo) * i as f64 / 39.0, t]
+                    })
+                    .collect();
+            },
+            r,
+        );
+        out
+    }
+
+    /// The gear table from [`Powertrain::best_gears`]' sweep is the one
+    /// the full search per entry built, entry for entry, on every shipped
+    /// car and on edited gearings, and the sweep agrees with the search at
+    /// steps other than the table's too.
+    #[test]
+    fn gear_table_sweep_is_the_full_search() {
+        let mut tables = 0;
+        for (name, car) in shipped_cars() {
+            let m = VehicleModel::new(&car);
+            let (p, r) = (&car.powertrain, car.tyre_rear.radius_m);
+            assert_eq!(
+                m.gear_table,
+                gear_table_by_search(p, r, GEAR_TABLE_STEP_MPS, m.gear_table.len()),
+                "{name}"
+            );
+            for (what, q, r) in edited_gearings(p, r) {
+                let n = (q.max_speed_mps(r) / GEAR_TABLE_STEP_MPS).ceil() as usize + 2;
+                let table = gear_table(&q, r);
+                assert_eq!(table.len(), n, "{name}, {what}");
+                assert_eq!(
+                    table,
+                    gear_table_by_search(&q, r, GEAR_TABLE_STEP_MPS, n),
+                    "{name}, {what}"
+                );
+                for step in [0.1, 0.37, 2.0] {
+                    let n = (q.max_speed_mps(r) / step).ceil() as usize + 2;
+                    assert_eq!(
+                        q.best_gears(step, n, r),
+                        gear_table_by_search(&q, r, step, n),
+                        "{name}, {what}, step {step}"
+                    );
+                }
+                tables += 1;
+            }
+        }
+        assert!(tables >= 9 * 14, "{tables} gearings compared");
+    }
+
+    /// Gearings edited through the car file (and so validated) give the
+    /// full search's table in the model.
+    #[test]
+    fn edited_car_files_keep_the_gear_table() {
+        let edits: &[&[(&str, &str)]] = &[
+            &[("powertrain.final_drive", "4.4")],
+            &[
+                ("powertrain.gear_ratios", "[3.2, 2.1, 1.5, 1.1]"),
+                ("powertrain.rotating_mass_factor", "[0.1, 0.05, 0.03, 0.02]"),
+            ],
+            &[
+                ("powertrain.gear_ratios", "[2.9, 1.6]"),
+                ("powertrain.rotating_mass_factor", "[0.5, 0.01]"),
+            ],
+            &[(
+                "powertrain.torque_curve_rpm_nm",
+                "[[2000.0, 500.0], [4000.0, 150.0], [6500.0, 480.0], [9000.0, 100.0]]",
+            )],
+            &[("powertrain.shift_rpm", "5000.0")],
+            &[("tyre.rear.radius_m", "0.36")],
+        ];
+        for name in CARS {
+            for set in edits {
+                let mut spec = CarSpec::embedded(name).unwrap();
+                for (k, v) in *set {
+                    spec.set(k, crate::car::parse_value(v)).unwrap();
+                }
+                let car = spec.build().unwrap();
+                let m = VehicleModel::new(&car);
+                let (p, r) = (&car.powertrain, car.tyre_rear.radius_m);
+                assert_eq!(
+                    m.gear_table,
+                    gear_table_by_search(p, r, GEAR_TABLE_STEP_MPS, m.gear_table.len()),
+                    "{name} {set:?}"
+                );
             }
         }
     }
