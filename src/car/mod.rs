@@ -696,31 +696,26 @@ fn merge(
 }
 
 fn tyre_params(r: &Reader, axle: &'static str) -> Result<TyreParams, InputError> {
-    // The keys as values, not text: a car is built per probe of the
-    // troubleshooter's remedy search.
-    let own = |name| Key::Tyre {
-        axle: Some(axle),
-        name,
-    };
-    let both = |name| Key::Tyre { axle: None, name };
-    let get = |name: &'static str, default: Option<f64>, range: Range| -> Result<f64, InputError> {
-        r.mark_used(both(name));
-        r.f64_first(&[own(name), both(name)], default, range)
-    };
-    let pair = |name: &'static str, default: Option<[f64; 2]>| -> Result<[f64; 2], InputError> {
-        r.mark_used(both(name));
-        for key in [own(name), both(name)] {
-            if let Some(v) = r.list(key, Range::FINITE, 2)? {
-                if v.len() != 2 {
-                    return Err(r.err(key, format!("expected [c0, c1], found {} entries", v.len())));
-                }
-                if v[0] <= 0.0 {
-                    return Err(r.err(key, format!("c0 = {} must be > 0", v[0])));
-                }
-                return Ok([v[0], v[1]]);
+    let get = |name, default, range| r.tyre_f64(axle, name, default, range);
+    let pair = |name, default: Option<[f64; 2]>| -> Result<[f64; 2], InputError> {
+        if let Some((key, v)) = r.tyre_list(axle, name, Range::FINITE, 2)? {
+            if v.len() != 2 {
+                return Err(r.err(key, format!("expected [c0, c1], found {} entries", v.len())));
             }
+            if v[0] <= 0.0 {
+                return Err(r.err(key, format!("c0 = {} must be > 0", v[0])));
+            }
+            return Ok([v[0], v[1]]);
         }
-        default.ok_or_else(|| r.err(own(name), "missing; expected [c0, c1] with c0 > 0"))
+        default.ok_or_else(|| {
+            r.err(
+                Key::Tyre {
+                    axle: Some(axle),
+                    name,
+                },
+                "missing; expected [c0, c1] with c0 > 0",
+            )
+        })
     };
     let t = TyreParams {
         radius_m: get("radius_m", None, Range::open_closed(0.1, 1.0))?,

@@ -155,8 +155,10 @@ impl std::fmt::Display for Indexed<'_> {
 pub struct Reader<'a> {
     pub file: &'a str,
     root: &'a toml::Table,
-    /// `[tyre]`, when it is a table: every tyre key is read under it.
+    /// `[tyre]`, `[tyre.front]` and `[tyre.rear]`, those that are
+    /// tables: every tyre key is read under one of them.
     tyre: Option<&'a toml::Table>,
+    tyre_axles: [Option<&'a toml::Table>; 2],
     /// The values read, by address in `root` (which this reader borrows,
     /// so they cannot move), in the order read, repeats included; sorted
     /// only by [`Reader::finish`]. (A hash set of the keys' text, then of
@@ -212,10 +214,13 @@ pub fn as_number(v: &toml::Value) -> Option<f64> {
 
 impl<'a> Reader<'a> {
     pub fn new(file: &'a str, root: &'a toml::Table) -> Self {
+        let tyre = root.get("tyre").and_then(toml::Value::as_table);
+        let axle = |a: &str| tyre.and_then(|t| t.get(a)).and_then(toml::Value::as_table);
         Reader {
             file,
             root,
-            tyre: root.get("tyre").and_then(toml::Value::as_table),
+            tyre,
+            tyre_axles: [axle("front"), axle("rear")],
             used: RefCell::new(Vec::with_capacity(128)),
             asked: RefCell::new(Vec::with_capacity(128)),
         }
@@ -233,7 +238,12 @@ impl<'a> Reader<'a> {
             Key::Tyre {
                 axle: Some(a),
                 name,
-            } => self.tyre?.get(a)?.as_table()?.get(name),
+            } => match a {
+                "front" => self.tyre_axles[0],
+                "rear" => self.tyre_axles[1],
+                _ => self.tyre?.get(a)?.as_table(),
+            }?
+            .get(name),
         }
     }
 
@@ -244,12 +254,6 @@ impl<'a> Reader<'a> {
             self.used.borrow_mut().push(v as *const toml::Value);
         }
         v
-    }
-
-    /// Count a key as known even when another key took its place (a
-    /// `tyre.X` overridden by both `tyre.front.X` and `tyre.rear.X`).
-    pub fn mark_used(&self, key: impl Into<Key<'a>>) {
-        self.get(key.into());
     }
 
     pub fn has<'k>(&self, key: impl Into<Key<'k>>) -> bool {
@@ -323,25 +327,56 @@ impl<'a> Reader<'a> {
         Ok(self.opt_f64(key, range)?.unwrap_or(default))
     }
 
-    /// The first of several keys that is present (used for `tyre.front.X`
-    /// falling back to `tyre.X`).
-    pub fn f64_first(
+    /// An axle's tyre value and the key it came from: `tyre.AXLE.NAME`,
+    /// else `tyre.NAME`. `tyre.NAME` counts as read either way, as a key
+    /// another took the place of (both axles may override it).
+    fn tyre_value(&self, axle: &'a str, name: &'a str) -> Option<(Key<'a>, &'a toml::Value)> {
+        let both = Key::Tyre { axle: None, name };
+        let own = Key::Tyre {
+            axle: Some(axle),
+            name,
+        };
+        let common = self.get(both);
+        match self.get(own) {
+            Some(v) => Some((own, v)),
+            None => common.map(|v| (both, v)),
+        }
+    }
+
+    /// An axle's tyre number ([`Reader::tyre_value`]) in `range`, or the
+    /// default; missing without a default names `tyre.AXLE.NAME`.
+    pub fn tyre_f64(
         &self,
-        keys: &[Key<'a>],
+        axle: &'a str,
+        name: &'a str,
         default: Option<f64>,
         range: Range,
     ) -> Result<f64, InputError> {
-        for k in keys {
-            if let Some(v) = self.get(*k) {
-                return self.number(k, v, range);
-            }
-        }
-        match default {
-            Some(d) => Ok(d),
-            None => Err(self.err(
-                keys[0],
+        match (self.tyre_value(axle, name), default) {
+            (Some((key, v)), _) => self.number(&key, v, range),
+            (None, Some(d)) => Ok(d),
+            (None, None) => Err(self.err(
+                Key::Tyre {
+                    axle: Some(axle),
+                    name,
+                },
                 format!("missing; expected a number in {}", range.describe()),
             )),
+        }
+    }
+
+    /// An axle's tyre list of numbers ([`Reader::tyre_value`], then as
+    /// [`Reader::list`]) with the key it came from.
+    pub fn tyre_list(
+        &self,
+        axle: &'a str,
+        name: &'a str,
+        range: Range,
+        min_len: usize,
+    ) -> Result<Option<(Key<'a>, Vec<f64>)>, InputError> {
+        match self.tyre_value(axle, name) {
+            Some((key, v)) => Ok(Some((key, self.list_of(key, v, range, min_len)?))),
+            None => Ok(None),
         }
     }
 
@@ -395,10 +430,20 @@ impl<'a> Reader<'a> {
         min_len: usize,
     ) -> Result<Option<Vec<f64>>, InputError> {
         let key = key.into();
-        let v = match self.get(key) {
-            Some(v) => v,
-            None => return Ok(None),
-        };
+        match self.get(key) {
+            Some(v) => self.list_of(key, v, range, min_len).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// The value `v` at `key` as a list for [`Reader::list`].
+    fn list_of(
+        &self,
+        key: Key<'a>,
+        v: &toml::Value,
+        range: Range,
+        min_len: usize,
+    ) -> Result<Vec<f64>, InputError> {
         let arr = v.as_array().ok_or_else(|| {
             self.err(
                 key,
@@ -414,8 +459,7 @@ impl<'a> Reader<'a> {
         arr.iter()
             .enumerate()
             .map(|(i, e)| self.number(&Indexed(key, i), e, range))
-            .collect::<Result<Vec<_>, _>>()
-            .map(Some)
+            .collect()
     }
 
     /// A list of `[x, y]` pairs.
