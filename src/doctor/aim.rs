@@ -19,6 +19,7 @@ use super::{ParamChange, ParamValue, car_value, complaint_balance, remedy_change
 use crate::car::{Car, CarSpec, param_spec};
 use crate::sim::Lap;
 use crate::track::Track;
+use crate::vehicle::VehicleModel;
 
 /// Sizes probed evenly up to the span.
 pub const SEARCH_GRID: usize = 6;
@@ -104,27 +105,82 @@ fn changes_at(moves: &[Move], u: f64) -> Vec<ParamChange> {
         .collect()
 }
 
+/// What the probes of one search hand on to the next: a copy of the car
+/// spec with the last probe's changes set, and the last probe's model.
+/// A probe costs a spec copy, a car build and a model (its gear table)
+/// besides its few dozen evaluations, so these are reused where that
+/// gives the same car and model.
+#[derive(Default)]
+struct Probes {
+    /// The keys the last probe set on `spec`, in order.
+    keys: Vec<String>,
+    /// Whether `spec` may be set again for a probe of the same keys.
+    reusable: bool,
+    spec: Option<CarSpec>,
+    model: Option<VehicleModel>,
+}
+
+impl Probes {
+    /// The car of `spec` with `changes` set, or None if it is invalid.
+    /// Every probe of a search sets the same keys to other values; when
+    /// no key lies inside another (`a` and `a.b`), setting them again on
+    /// the last probe's copy gives the document a fresh copy would.
+    fn car(&mut self, spec: &CarSpec, changes: &[ParamChange]) -> Option<Car> {
+        let same_keys = self.keys.len() == changes.len()
+            && self.keys.iter().zip(changes).all(|(k, ch)| *k == ch.key);
+        if !same_keys {
+            self.keys = changes.iter().map(|ch| ch.key.clone()).collect();
+            self.reusable = self.keys.iter().all(|a| {
+                self.keys.iter().all(|b| {
+                    !(b.len() > a.len()
+                        && b.starts_with(a.as_str())
+                        && b.as_bytes()[a.len()] == b'.')
+                })
+            });
+            self.spec = None;
+        }
+        if !self.reusable {
+            self.spec = None;
+        }
+        let s = self.spec.get_or_insert_with(|| spec.clone());
+        for ch in changes {
+            if s.set(&ch.key, ch.new.to_toml()).is_err() {
+                self.spec = None;
+                return None;
+            }
+        }
+        s.build().ok()
+    }
+
+    /// The model of `car`, its gear table copied from the last probe's
+    /// model when the gearing is the same ([`VehicleModel::new_like`]).
+    fn model(&mut self, car: &Car) -> &VehicleModel {
+        let m = match &self.model {
+            Some(like) => VehicleModel::new_like(car, like),
+            None => VehicleModel::new(car),
+        };
+        self.model.insert(m)
+    }
+}
+
 /// The complaint's phase balance a change gives at the baseline's speeds
 /// (the same number as [`complaint_balance`] of [`super::same_speed_lap`],
 /// evaluated only at the stations the complaint reads), or None when the
 /// changed car is invalid. `tr` is the track resampled as the baseline lap.
 fn probe(
+    probes: &mut Probes,
     spec: &CarSpec,
     changes: &[ParamChange],
     c: &Complaint,
     tr: &Track,
     base: &Lap,
 ) -> Option<f64> {
-    use crate::vehicle::{Conditions, VehicleModel};
-    let mut s = spec.clone();
-    for ch in changes {
-        s.set(&ch.key, ch.new.to_toml()).ok()?;
-    }
-    let car = s.build().ok()?;
+    use crate::vehicle::Conditions;
+    let car = probes.car(spec, changes)?;
     if tr.stations.len() != base.samples.len() {
         return None;
     }
-    let m = VehicleModel::new(&car);
+    let m = probes.model(&car);
     let (mut sum, mut n) = (0.0, 0usize);
     for i in super::complaint_stations(base, c) {
         let b = &base.samples[i];
@@ -157,9 +213,10 @@ pub fn size_remedy(
     target_deg: f64,
 ) -> Result<Sized, String> {
     let mut evaluations = 0usize;
+    let mut probes = Probes::default();
     let mut eval = |ch: &[ParamChange]| {
         evaluations += 1;
-        probe(spec, ch, c, tr, base)
+        probe(&mut probes, spec, ch, c, tr, base)
     };
     // Word-valued causes: the one or two settings the chart names.
     if cause.remedy == RemedyDir::Set {
@@ -253,4 +310,78 @@ pub fn size_remedy(
         balance_deg: f + target_deg,
         evaluations,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::car::ParamValue;
+
+    fn change(key: &str, new: ParamValue) -> ParamChange {
+        ParamChange {
+            key: key.to_string(),
+            old: None,
+            new,
+        }
+    }
+
+    /// The probes' reused spec gives the car a fresh copy with the same
+    /// changes gives, probe after probe: the same keys at other values,
+    /// a change that cannot be set (the next probe starts again), an
+    /// invalid value, keys inside one another (never reused), and
+    /// different sets of keys.
+    #[test]
+    fn reused_probe_spec_builds_the_fresh_car() {
+        use ParamValue::{Number as N, Word as W};
+        let spec = CarSpec::default_car();
+        let two = |a: f64, b: f64| {
+            vec![
+                change("setup.camber_front_deg", N(a)),
+                change("aero.downforce_area_m2", N(b)),
+            ]
+        };
+        let sequence: Vec<Vec<ParamChange>> = vec![
+            two(-3.0, 2.0),
+            two(-2.5, 2.6),
+            two(-20.0, 2.6), // out of range: no car
+            two(-2.0, 1.0),
+            vec![change("driver.target_balance_deg", N(1.0))], // a number, not a list
+            vec![change("setup.brake_bias_front", N(0.6))],
+            vec![change("setup.brake_bias_front", N(0.62))],
+            vec![change("setup.camber_front_deg.x", N(1.0))], // not a table: cannot be set
+            vec![change("setup.brake_bias_front", N(0.64))],
+            vec![
+                change("powertrain.differential", W("locked".into())),
+                change("powertrain.lsd_locking", N(0.5)),
+            ],
+            // The GT3 file has no torque split: `...split_front.x` makes
+            // it a table, `...split_front` a number again; set again on
+            // the same copy, `...split_front.x` would fail.
+            vec![
+                change("powertrain.torque_split_front.x", N(1.0)),
+                change("powertrain.torque_split_front", N(0.3)),
+            ],
+            vec![
+                change("powertrain.torque_split_front.x", N(2.0)),
+                change("powertrain.torque_split_front", N(0.35)),
+            ],
+            two(-1.0, 3.0),
+            two(-1.5, 3.5),
+        ];
+        let mut probes = Probes::default();
+        let mut built = 0;
+        for changes in &sequence {
+            let fresh = {
+                let mut s = spec.clone();
+                changes
+                    .iter()
+                    .try_for_each(|ch| s.set(&ch.key, ch.new.to_toml()))
+                    .ok()
+                    .and_then(|()| s.build().ok())
+            };
+            assert_eq!(probes.car(&spec, changes), fresh, "{changes:?}");
+            built += fresh.is_some() as usize;
+        }
+        assert!(built >= 9, "only {built} probes gave a car");
+    }
 }

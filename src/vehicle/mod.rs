@@ -330,6 +330,23 @@ fn gear_table(p: &Powertrain, tyre_radius_m: f64) -> Vec<u8> {
     p.best_gears(GEAR_TABLE_STEP_MPS, n, tyre_radius_m)
 }
 
+/// Whether two powertrains on two tyre radii give the same gear table:
+/// every input of [`gear_table`] equal to the bit.
+fn same_gearing(p: &Powertrain, r: f64, q: &Powertrain, rq: f64) -> bool {
+    let bits = |a: &[f64], b: &[f64]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    };
+    bits(
+        &[r, p.final_drive, p.shift_rpm, p.efficiency],
+        &[rq, q.final_drive, q.shift_rpm, q.efficiency],
+    ) && bits(&p.gear_ratios, &q.gear_ratios)
+        && bits(&p.rotating_mass_factor, &q.rotating_mass_factor)
+        && bits(
+            p.torque_curve_rpm_nm.as_flattened(),
+            q.torque_curve_rpm_nm.as_flattened(),
+        )
+}
+
 /// The state of the car at one speed and lateral acceleration on one road,
 /// before the longitudinal acceleration is chosen: stages 1 (speed) and 2
 /// (lateral) of the staged evaluation.
@@ -445,6 +462,30 @@ pub fn longitudinal_available(fy: f64, fy_cap: f64, fx_max: f64, n: f64) -> f64 
 
 impl VehicleModel {
     pub fn new(car: &Car) -> VehicleModel {
+        Self::with_gear_table(car, gear_table(&car.powertrain, car.tyre_rear.radius_m))
+    }
+
+    /// [`VehicleModel::new`] for a car that may share its gearing with the
+    /// car `like` was built for: the gear table depends only on the gear
+    /// ratios, final drive, shift rpm, torque curve, efficiency,
+    /// rotating-mass factors and the rear tyre radius, so when those are
+    /// the same to the bit it is copied rather than built again (the
+    /// troubleshooter builds a model per probe of a setup change).
+    pub fn new_like(car: &Car, like: &VehicleModel) -> VehicleModel {
+        let table = if same_gearing(
+            &car.powertrain,
+            car.tyre_rear.radius_m,
+            &like.powertrain,
+            like.tyre_radius_m,
+        ) {
+            like.gear_table.clone()
+        } else {
+            gear_table(&car.powertrain, car.tyre_rear.radius_m)
+        };
+        Self::with_gear_table(car, table)
+    }
+
+    fn with_gear_table(car: &Car, gear_table: Vec<u8>) -> VehicleModel {
         let m = car.mass.total_kg;
         let (a, b, l) = (car.a_m(), car.b_m(), car.geometry.wheelbase_m);
         let h = car.mass.cg_height_m;
@@ -491,7 +532,7 @@ impl VehicleModel {
             drive_front_share: car.powertrain.front_share(),
             locking: car.powertrain.locking(),
             gearing_top_speed_mps: car.powertrain.max_speed_mps(car.tyre_rear.radius_m),
-            gear_table: gear_table(&car.powertrain, car.tyre_rear.radius_m),
+            gear_table,
             gears: (0..car.powertrain.gear_ratios.len())
                 .map(|i| car.powertrain.gear(i))
                 .collect(),
@@ -1381,6 +1422,38 @@ mod tests {
             }
         }
         assert!(tables >= 9 * 14, "{tables} gearings compared");
+    }
+
+    /// A model built like another car's is the model built afresh, field
+    /// for field: with the gear table copied when only the setup differs,
+    /// and rebuilt when the gearing differs (where a copied table would
+    /// be wrong).
+    #[test]
+    fn model_built_like_another_is_the_fresh_model() {
+        let edits: &[(&str, &str, bool)] = &[
+            ("setup.camber_front_deg", "-2.0", true),
+            ("powertrain.lsd_locking", "0.8", true),
+            ("powertrain.final_drive", "4.4", false),
+            ("tyre.rear.radius_m", "0.36", false),
+            ("powertrain.shift_rpm", "7000.0", false),
+        ];
+        for name in CARS {
+            let like = VehicleModel::new(&CarSpec::embedded(name).unwrap().build().unwrap());
+            for &(key, value, same_table) in edits {
+                let mut spec = CarSpec::embedded(name).unwrap();
+                spec.set(key, crate::car::parse_value(value)).unwrap();
+                let car = spec.build().unwrap();
+                let fresh = VehicleModel::new(&car);
+                assert_eq!(
+                    fresh.gear_table == like.gear_table,
+                    same_table,
+                    "{name} {key}: the edit should {}change the table",
+                    if same_table { "not " } else { "" }
+                );
+                let built = VehicleModel::new_like(&car, &like);
+                assert_eq!(format!("{built:?}"), format!("{fresh:?}"), "{name} {key}");
+            }
+        }
     }
 
     /// Gearings edited through the car file (and so validated) give the
