@@ -165,13 +165,14 @@ impl Probes {
 
 /// The complaint's phase balance a change gives at the baseline's speeds
 /// (the same number as [`complaint_balance`] of [`super::same_speed_lap`],
-/// evaluated only at the stations the complaint reads), or None when the
-/// changed car is invalid. `tr` is the track resampled as the baseline lap.
+/// evaluated only at `stations`, the complaint's stations of the baseline,
+/// [`super::complaint_stations`]), or None when the changed car is
+/// invalid. `tr` is the track resampled as the baseline lap.
 fn probe(
     probes: &mut Probes,
     spec: &CarSpec,
     changes: &[ParamChange],
-    c: &Complaint,
+    stations: &[usize],
     tr: &Track,
     base: &Lap,
 ) -> Option<f64> {
@@ -182,7 +183,7 @@ fn probe(
     }
     let m = probes.model(&car);
     let (mut sum, mut n) = (0.0, 0usize);
-    for i in super::complaint_stations(base, c) {
+    for &i in stations {
         let b = &base.samples[i];
         let cond = Conditions::at(&tr.stations[i]);
         let st = m.evaluate(b.v_mps, b.ax_mps2, b.ay_mps2, &cond);
@@ -214,9 +215,11 @@ pub fn size_remedy(
 ) -> Result<Sized, String> {
     let mut evaluations = 0usize;
     let mut probes = Probes::default();
+    // The same stations for every probe: found once.
+    let stations = super::complaint_stations(base, c);
     let mut eval = |ch: &[ParamChange]| {
         evaluations += 1;
-        probe(&mut probes, spec, ch, c, tr, base)
+        probe(&mut probes, spec, ch, &stations, tr, base)
     };
     // Word-valued causes: the one or two settings the chart names.
     if cause.remedy == RemedyDir::Set {
