@@ -36,6 +36,8 @@ pub struct Sized {
     pub balance_deg: f64,
     /// Same-speed evaluations the search used.
     pub evaluations: usize,
+    /// The car with the changes (the search built it), for the lap.
+    pub car: Car,
 }
 
 /// One key moving along the search axis.
@@ -166,8 +168,8 @@ impl Probes {
 /// The complaint's phase balance a change gives at the baseline's speeds
 /// (the same number as [`complaint_balance`] of [`super::same_speed_lap`],
 /// evaluated only at `stations`, the complaint's stations of the baseline,
-/// [`super::complaint_stations`]), or None when the changed car is
-/// invalid. `tr` is the track resampled as the baseline lap.
+/// [`super::complaint_stations`]) with the changed car, or None when that
+/// car is invalid. `tr` is the track resampled as the baseline lap.
 fn probe(
     probes: &mut Probes,
     spec: &CarSpec,
@@ -175,7 +177,7 @@ fn probe(
     stations: &[usize],
     tr: &Track,
     base: &Lap,
-) -> Option<f64> {
+) -> Option<(f64, Car)> {
     use crate::vehicle::Conditions;
     let car = probes.car(spec, changes)?;
     if tr.stations.len() != base.samples.len() {
@@ -196,7 +198,7 @@ fn probe(
         );
         n += 1;
     }
-    Some(if n == 0 { 0.0 } else { sum / n as f64 })
+    Some((if n == 0 { 0.0 } else { sum / n as f64 }, car))
 }
 
 /// The size of the cause's remedy whose phase balance lands closest to
@@ -223,22 +225,23 @@ pub fn size_remedy(
     };
     // Word-valued causes: the one or two settings the chart names.
     if cause.remedy == RemedyDir::Set {
-        let mut best: Option<(Vec<ParamChange>, f64)> = None;
+        let mut best: Option<(Vec<ParamChange>, f64, Car)> = None;
         for large in [false, true] {
             if let Some(ch) = remedy_changes(kb, car, cause, large)?
-                && let Some(b) = eval(&ch)
+                && let Some((b, new_car)) = eval(&ch)
                 && best
                     .as_ref()
-                    .is_none_or(|(_, bb)| (b - target_deg).abs() < (bb - target_deg).abs())
+                    .is_none_or(|(_, bb, _)| (b - target_deg).abs() < (bb - target_deg).abs())
             {
-                best = Some((ch, b));
+                best = Some((ch, b, new_car));
             }
         }
-        let (changes, balance_deg) = best.ok_or("the change gives an invalid car")?;
+        let (changes, balance_deg, car) = best.ok_or("the change gives an invalid car")?;
         return Ok(Sized {
             changes,
             balance_deg,
             evaluations,
+            car,
         });
     }
     let (mv, large) = moves(kb, car, cause)?;
@@ -252,7 +255,7 @@ pub fn size_remedy(
     // (u, balance - target) of every valid probe, in order of u; u = 0 is
     // the baseline.
     let b0 = complaint_balance(base, c);
-    let mut pts: Vec<(f64, f64, Vec<ParamChange>)> = Vec::new();
+    let mut pts: Vec<(f64, f64, Vec<ParamChange>, Car)> = Vec::new();
     let mut last: Option<Vec<ParamChange>> = None;
     for &u in &us {
         let ch = changes_at(&mv, u);
@@ -266,7 +269,7 @@ pub fn size_remedy(
             continue; // rounds to no change
         }
         match eval(&ch) {
-            Some(b) => pts.push((u, b - target_deg, ch.clone())),
+            Some((b, new_car)) => pts.push((u, b - target_deg, ch.clone(), new_car)),
             None => break, // beyond here the car is invalid
         }
         last = Some(ch);
@@ -277,7 +280,7 @@ pub fn size_remedy(
     // Refine where the balance crosses the target.
     let mut prev = (0.0, b0 - target_deg);
     let mut extra = Vec::new();
-    for (u, f, _) in &pts {
+    for (u, f, _, _) in &pts {
         let (ua, fa) = prev;
         if fa * f < 0.0 {
             let (mut lo, mut flo, mut hi, mut fhi) = (ua, fa, *u, *f);
@@ -289,9 +292,11 @@ pub fn size_remedy(
                     0.5 * (lo + hi)
                 };
                 let ch = changes_at(&mv, x);
-                let Some(b) = eval(&ch) else { break };
+                let Some((b, new_car)) = eval(&ch) else {
+                    break;
+                };
                 let fx = b - target_deg;
-                extra.push((x, fx, ch));
+                extra.push((x, fx, ch, new_car));
                 if fx * flo < 0.0 {
                     hi = x;
                     fhi = fx;
@@ -304,7 +309,7 @@ pub fn size_remedy(
         prev = (*u, *f);
     }
     pts.extend(extra);
-    let (_, f, changes) = pts
+    let (_, f, changes, car) = pts
         .into_iter()
         .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()).then(a.0.total_cmp(&b.0)))
         .expect("at least one probe");
@@ -312,6 +317,7 @@ pub fn size_remedy(
         changes,
         balance_deg: f + target_deg,
         evaluations,
+        car,
     })
 }
 

@@ -1093,7 +1093,7 @@ struct Ctx<'a> {
 /// Run one plan: size it (balance complaints), simulate the lap of the
 /// change and read its measures.
 fn run_plan(x: &Ctx, plan: &Plan) -> Option<Result<Outcome, String>> {
-    let (spec, changes, evaluations) = match (plan.sized, &plan.spec) {
+    let (car, changes, evaluations) = match (plan.sized, &plan.spec) {
         (Some(cause), _) => {
             let sized = match aim::size_remedy(
                 x.kb,
@@ -1108,19 +1108,15 @@ fn run_plan(x: &Ctx, plan: &Plan) -> Option<Result<Outcome, String>> {
                 Ok(s) => s,
                 Err(e) => return Some(Err(e)),
             };
-            let mut s = x.spec.clone();
-            for ch in &sized.changes {
-                if let Err(e) = s.set(&ch.key, ch.new.to_toml()) {
-                    return Some(Err(e.to_string()));
-                }
-            }
-            (s, Some(sized.changes), sized.evaluations)
+            // The search built the car of the size it chose (the spec
+            // with its changes set).
+            (Ok(sized.car), Some(sized.changes), sized.evaluations)
         }
-        (None, Some(s)) => (s.clone(), None, 0),
+        (None, Some(s)) => (s.build().map_err(|e| e.to_string()), None, 0),
         (None, None) => return None,
     };
     let run = || -> Result<Outcome, String> {
-        let car = spec.build().map_err(|e| e.to_string())?;
+        let car = car?;
         let lap =
             crate::sim::simulate_course(&car, x.course, x.opts.mode).map_err(|e| e.to_string())?;
         let mut o = outcome(&lap, x.c);
