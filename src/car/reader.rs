@@ -4,7 +4,7 @@
 //! instead of silently ignored.
 
 use crate::InputError;
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::collections::BTreeSet;
 
 /// An allowed interval for a number. `min_open`/`max_open` exclude the bound.
@@ -159,6 +159,10 @@ pub struct Reader<'a> {
     /// tables: every tyre key is read under one of them.
     tyre: Option<&'a toml::Table>,
     tyre_axles: [Option<&'a toml::Table>; 2],
+    /// The section (first part of a dotted key) read last and its table:
+    /// keys are read section by section, so most reads skip the search
+    /// of the top-level table.
+    section: Cell<Option<(&'a str, Option<&'a toml::Table>)>>,
     /// The values read, by address in `root` (which this reader borrows,
     /// so they cannot move), in the order read, repeats included; sorted
     /// only by [`Reader::finish`]. (A hash set of the keys' text, then of
@@ -221,6 +225,7 @@ impl<'a> Reader<'a> {
             root,
             tyre,
             tyre_axles: [axle("front"), axle("rear")],
+            section: Cell::new(None),
             used: RefCell::new(Vec::with_capacity(128)),
             asked: RefCell::new(Vec::with_capacity(128)),
         }
@@ -247,9 +252,30 @@ impl<'a> Reader<'a> {
         }
     }
 
+    /// [`Reader::find`], a dotted key's section table taken from the
+    /// last read when it is the same section.
+    fn find_read(&self, key: Key<'a>) -> Option<&'a toml::Value> {
+        let Key::Path(p) = key else {
+            return self.find(key);
+        };
+        let Some(dot) = p.as_bytes().iter().position(|&b| b == b'.') else {
+            return self.root.get(p);
+        };
+        let name = &p[..dot];
+        let table = match self.section.get() {
+            Some((n, t)) if n == name => t,
+            _ => {
+                let t = self.root.get(name).and_then(toml::Value::as_table);
+                self.section.set(Some((name, t)));
+                t
+            }
+        };
+        lookup(table?, &p[dot + 1..])
+    }
+
     fn get(&self, key: Key<'a>) -> Option<&'a toml::Value> {
         self.asked.borrow_mut().push(key);
-        let v = self.find(key);
+        let v = self.find_read(key);
         if let Some(v) = v {
             self.used.borrow_mut().push(v as *const toml::Value);
         }
