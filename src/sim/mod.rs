@@ -184,6 +184,66 @@ impl LimitSource for Exact<'_> {
     }
 }
 
+/// The last answer of each of a source's `accel` and `decel`, for the same
+/// speed and road asked again. The passes ask that often: a Heun step's
+/// predictor speed is the step's result wherever the acceleration does not
+/// fall along it (traction out of a corner, braking into one), and the next
+/// step starts at that speed; the backward pass's own-limit check asks for
+/// the braking limit at the speed the step just found. The repeated search
+/// would start from the first one's result and find the same edge to
+/// within its tolerance, so the cached answer is that edge.
+struct Memo<'a> {
+    inner: &'a dyn LimitSource,
+    accel: std::cell::Cell<Option<(f64, Conditions, (f64, Limit))>>,
+    decel: std::cell::Cell<Option<(f64, Conditions, (f64, Limit))>>,
+}
+
+impl<'a> Memo<'a> {
+    fn new(inner: &'a dyn LimitSource) -> Memo<'a> {
+        Memo {
+            inner,
+            accel: std::cell::Cell::new(None),
+            decel: std::cell::Cell::new(None),
+        }
+    }
+
+    #[inline]
+    fn cached(
+        slot: &std::cell::Cell<Option<(f64, Conditions, (f64, Limit))>>,
+        v: f64,
+        cond: &Conditions,
+        f: impl FnOnce() -> (f64, Limit),
+    ) -> (f64, Limit) {
+        if let Some((v0, c0, r)) = slot.get()
+            && v0.to_bits() == v.to_bits()
+            && c0 == *cond
+        {
+            return r;
+        }
+        let r = f();
+        slot.set(Some((v, *cond, r)));
+        r
+    }
+}
+
+impl LimitSource for Memo<'_> {
+    fn corner_speed(&self, cond: &Conditions, guess: Option<f64>, h: &mut Hints) -> (f64, Limit) {
+        self.inner.corner_speed(cond, guess, h)
+    }
+
+    fn coast_ok(&self, v: f64, cond: &Conditions, h: &mut Hints) -> bool {
+        self.inner.coast_ok(v, cond, h)
+    }
+
+    fn accel(&self, v: f64, cond: &Conditions, h: &mut Hints) -> (f64, Limit) {
+        Self::cached(&self.accel, v, cond, || self.inner.accel(v, cond, h))
+    }
+
+    fn decel(&self, v: f64, cond: &Conditions, h: &mut Hints) -> (f64, Limit) {
+        Self::cached(&self.decel, v, cond, || self.inner.decel(v, cond, h))
+    }
+}
+
 /// The g-g-V table as a limit source. The table is made on a flat, level
 /// road of unit grip; a station whose grip or normal load differs from
 /// that by more than [`TABLE_SCALE_TOL`] asks the full model instead.
@@ -825,6 +885,8 @@ impl Simulator {
         h: &mut Hints,
         channels: Channels,
     ) -> Result<Lap, Error> {
+        let memo = Memo::new(src);
+        let src: &dyn LimitSource = &memo;
         let tr = &c.tr;
         let n = tr.stations.len();
         let segments = if tr.closed { n } else { n - 1 };
