@@ -203,9 +203,12 @@ pub struct AxleCurves(pub [Option<LateralCurve>; 2]);
 
 /// Relative Newton step at which the capacity search stops. The force is
 /// then taken as `F(a) - F'(a)^2 / (2 F''(a))`, whose error is of third
-/// order in the distance to the peak: below 1e-11 of the force for a step
-/// of 1e-4.
-const PEAK_TOL: f64 = 1e-4;
+/// order in the distance to the peak: at most 7.6e-11 of the force for a
+/// start within 5e-4 of the peak on the shipped tyres (see the test
+/// `capacity_from_a_near_hint_is_the_peak_to_1e9`). It was 1e-4 (below
+/// 1e-11); 5e-4 lets a search started at the last station's peak stop
+/// after one step more often: 6.6 % fewer instructions a Spa lap.
+const PEAK_TOL: f64 = 5e-4;
 
 impl AxleCurves {
     pub fn new(t: &Tyre, fz: [f64; 2], camber: [f64; 2], scale: [f64; 2]) -> AxleCurves {
@@ -254,7 +257,7 @@ impl AxleCurves {
     /// the maximum of the sum lies between the two peak slip angles. It is
     /// found by Newton's method on `F' = 0` (with `F''`), kept inside that
     /// bracket by bisection, until a Newton step is below [`PEAK_TOL`] of
-    /// the slip angle (force relative error below 1e-11). The start is `hint` (the peak of a
+    /// the slip angle (force relative error below 1e-10). The start is `hint` (the peak of a
     /// nearby load case) or the peak of the two curves' quadratic models
     /// about their own peaks, weighted by `D B^2` (their curvature there).
     pub fn capacity_from(&self, hint: Option<f64>) -> Capacity {
@@ -517,6 +520,47 @@ mod tests {
                     // A hint anywhere gives the same peak.
                     let h = c.capacity_from(Some(got.alpha_rad * 1.3));
                     assert!((h.force_n - f).abs() <= 1e-9 * f);
+                }
+            }
+        }
+    }
+
+    /// A lap's searches start at the last station's peak, so most stop
+    /// after one Newton step of up to [`PEAK_TOL`]: from hints off the peak
+    /// by up to four times that, on both sides, the force is still within
+    /// 1e-9 of the peak (measured worst 7.6e-11 at 5e-4, 6e-10 at 1e-3 with a
+    /// stop of 1e-3, which is why the stop is 5e-4).
+    #[test]
+    fn capacity_from_a_near_hint_is_the_peak_to_1e9() {
+        for name in ["gt3", "roadster", "formula-student", "single-seater"] {
+            let car = CarSpec::embedded(name).unwrap().build().unwrap();
+            let t = car.tyre_front.at_pressure(car.setup.tyre_pressure_front_bar);
+            let fz0 = car.mass.total_kg * 9.80665 / 4.0;
+            for (k, &split) in [0.0, 0.3, 0.6, 0.9, 0.98].iter().enumerate() {
+                for scale in [[1.0, 1.0], [0.6, 0.95], [0.2, 1.0]] {
+                    let fz = [fz0 * (1.0 - split), fz0 * (1.0 + split)];
+                    let cam = [-3.0 + k as f64, -1.0 - k as f64];
+                    let c = AxleCurves::new(&t, fz, cam, scale);
+                    // The peak to rounding: Newton steps from the search's answer.
+                    let mut a = c.capacity_from(None).alpha_rad;
+                    for _ in 0..20 {
+                        let (_, d1, d2) = c.sum2(a);
+                        if d2 < 0.0 {
+                            a -= d1 / d2;
+                        }
+                    }
+                    let f = c.sum(a);
+                    for r in [0.1, 0.3, 0.6, 1.0, 2.0, 4.0] {
+                        for side in [-1.0, 1.0] {
+                            let h = c.capacity_from(Some(a * (1.0 + side * r * PEAK_TOL)));
+                            assert!(
+                                (h.force_n - f).abs() <= 1e-9 * f,
+                                "{name} split {split} scale {scale:?} hint {}: {:e}",
+                                side * r,
+                                (h.force_n - f) / f
+                            );
+                        }
+                    }
                 }
             }
         }
