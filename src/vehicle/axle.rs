@@ -232,6 +232,13 @@ impl AxleCurves {
         self.0.iter().flatten().map(|c| c.force(alpha)).sum()
     }
 
+    /// The two curves' force at `alpha` through the paired evaluation:
+    /// a lower bound of the capacity (the maximum over `alpha`).
+    #[inline]
+    pub fn force_at(&self, alpha: f64) -> f64 {
+        self.sum2(alpha).0
+    }
+
     #[inline]
     fn sum2(&self, alpha: f64) -> (f64, f64, f64) {
         if let [Some(c0), Some(c1)] = &self.0 {

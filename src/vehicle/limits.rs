@@ -82,7 +82,15 @@ fn lateral_ok(
         return false;
     }
     hints.evaluations += 1;
-    hints.capacity(i, &curves()).force_n >= fy
+    let curves = curves();
+    // The sum at the last peak's slip angle is below the capacity: where it
+    // already gives `fy`, no search is needed.
+    if let Some(a) = hints.alpha[i]
+        && curves.force_at(a) >= fy
+    {
+        return true;
+    }
+    hints.capacity(i, &curves).force_n >= fy
 }
 
 /// Most iterations of any search (the ITP bound for the widest bracket is
