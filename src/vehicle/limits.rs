@@ -32,6 +32,9 @@ pub struct Hints {
     /// Last traction and braking edges [m/s^2] and the margin's slope there [N s^2/m].
     pub traction: Option<(f64, f64)>,
     pub braking: Option<(f64, f64)>,
+    /// The speeds and edges of the last two braking edges, for the next
+    /// search's start ([`EdgeTrail::start`]).
+    pub braking_trail: EdgeTrail,
     /// The coasting margin's slope in speed at the last cornering limit [N s/m].
     pub corner_slope: Option<f64>,
     /// Where each axle's last slip-angle solve ended (for the channels' slip solve).
@@ -50,6 +53,45 @@ impl Hints {
             self.alpha[i] = Some(c.alpha_rad);
         }
         c
+    }
+}
+
+/// The last two edges of one kind as (speed, edge) [m/s, m/s^2].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EdgeTrail {
+    last: Option<(f64, f64)>,
+    before: Option<(f64, f64)>,
+}
+
+impl EdgeTrail {
+    /// Record the edge `ax` found at speed `v`.
+    #[inline]
+    fn push(&mut self, v: f64, ax: f64) {
+        if let Some(l) = self.last
+            && l.0 != v
+        {
+            self.before = Some(l);
+        }
+        self.last = Some((v, ax));
+    }
+
+    /// A start for the search at `v`: the last two edges extrapolated
+    /// linearly in speed (along a braking zone or a corner exit the edge
+    /// moves mostly with the speed: downforce, lateral demand), `last`
+    /// alone where the speed is beyond twice their spacing.
+    #[inline]
+    fn start(&self, v: f64, last: f64) -> f64 {
+        match (self.before, self.last) {
+            (Some((v0, a0)), Some((v1, a1))) if a1 == last => {
+                let dv = v1 - v0;
+                if dv.abs() > 1e-9 && (v - v1).abs() <= 2.0 * dv.abs() {
+                    a1 + (a1 - a0) / dv * (v - v1)
+                } else {
+                    a1
+                }
+            }
+            _ => last,
+        }
     }
 }
 
@@ -533,7 +575,9 @@ impl VehicleModel {
         let st = self.stage(v, ay, cond);
         let coast = -st.resistance_n / st.meff_kg;
         let far = coast - self.accel_bound(v, cond.grip);
-        let guess = hints.braking;
+        let guess = hints
+            .braking
+            .map(|(g, slope)| (hints.braking_trail.start(v, g), slope));
         let mut last = (f64::NAN, None);
         let mut margin = |x: f64| {
             let (m, axle) = self.braking_margin(&st, x, hints);
@@ -547,6 +591,7 @@ impl VehicleModel {
         });
         if let Some((ax, slope)) = found {
             hints.braking = Some((ax, slope));
+            hints.braking_trail.push(v, ax);
             return Edge { ax, axle: last.1 };
         }
         let mut good = (coast, None);
@@ -584,6 +629,7 @@ impl VehicleModel {
             }
         };
         hints.braking = Some((ax, slope));
+        hints.braking_trail.push(v, ax);
         Edge { ax, axle: good.1 }
     }
 
