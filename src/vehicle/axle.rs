@@ -541,7 +541,9 @@ mod tests {
     fn capacity_from_a_near_hint_is_the_peak_to_1e9() {
         for name in ["gt3", "roadster", "formula-student", "single-seater"] {
             let car = CarSpec::embedded(name).unwrap().build().unwrap();
-            let t = car.tyre_front.at_pressure(car.setup.tyre_pressure_front_bar);
+            let t = car
+                .tyre_front
+                .at_pressure(car.setup.tyre_pressure_front_bar);
             let fz0 = car.mass.total_kg * 9.80665 / 4.0;
             for (k, &split) in [0.0, 0.3, 0.6, 0.9, 0.98].iter().enumerate() {
                 for scale in [[1.0, 1.0], [0.6, 0.95], [0.2, 1.0]] {

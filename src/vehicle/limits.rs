@@ -280,6 +280,44 @@ fn secant_edge(
     }
 }
 
+/// A point between `coast` and `limit` at which the margin `f` is `>= 0`,
+/// when coasting is infeasible (`m_c = f(coast) < 0`) but more braking
+/// (`limit < coast`) or more drive (`limit > coast`) moves load onto the
+/// axle that binds: secant steps from coasting towards `limit` while the
+/// margin rises, at most eight evaluations. `None` when that does not help
+/// (the margin falls or stops rising before it reaches 0).
+fn feasible_opening(
+    coast: f64,
+    m_c: f64,
+    limit: f64,
+    f: &mut impl FnMut(f64) -> f64,
+) -> Option<(f64, f64)> {
+    let h = 1e-3 * (limit - coast);
+    let (mut xa, mut fa) = (coast, m_c);
+    let mut xb = coast + h;
+    for _ in 0..8 {
+        let fb = f(xb);
+        if fb >= 0.0 {
+            return Some((xb, fb));
+        }
+        if fb <= fa {
+            return None;
+        }
+        // Secant to the zero, at least `h` further and not past `limit`.
+        let next = xb - fb * (xb - xa) / (fb - fa);
+        (xa, fa) = (xb, fb);
+        xb = if h > 0.0 {
+            next.max(xb + h).min(limit)
+        } else {
+            next.min(xb + h).max(limit)
+        };
+        if xb == xa {
+            return None;
+        }
+    }
+    None
+}
+
 impl VehicleModel {
     /// Upper bound of any acceleration the tyres can give at `v` [m/s^2]:
     /// 4 g plus the downforce's share, scaled by the grip.
@@ -430,8 +468,11 @@ impl VehicleModel {
 
     /// The traction edge: most positive road acceleration the tyres allow
     /// at `v` and path lateral acceleration `ay` (ignoring engine power),
-    /// and the axle that limits it. The coasting acceleration when even
-    /// that is beyond the tyres.
+    /// and the axle that limits it. The coasting acceleration when no drive
+    /// holds the lateral demand. As for braking
+    /// ([`VehicleModel::braking_edge`]), the feasible interval need not
+    /// include coasting: drive moves load to the rear, which can open a
+    /// rear-limited axle's lateral margin.
     pub fn traction_edge(&self, v: f64, ay: f64, cond: &Conditions, hints: &mut Hints) -> Edge {
         self.traction_edge_staged(&self.stage(v, ay, cond), hints)
     }
@@ -451,7 +492,17 @@ impl VehicleModel {
                 last = (x, axle);
                 (m, !slipping)
             });
-            if let Some((ax, slope)) = found {
+            // An edge is where the margin falls with `ax` (see
+            // [`VehicleModel::braking_edge`] for the other kind of root).
+            let span = far - coast;
+            if let Some((ax, slope)) = found
+                && slope < 0.0
+                && (ax - coast > NEAR_COAST * span
+                    || self
+                        .traction_margin(&st, ax + 0.1 * NEAR_COAST * span, hints)
+                        .0
+                        < 0.0)
+            {
                 hints.traction = Some((ax, slope));
                 return Edge {
                     ax,
@@ -461,14 +512,24 @@ impl VehicleModel {
         }
         let keep_slope = hints.traction.map(|h| h.1).unwrap_or(f64::NAN);
         let (m_c, axle_c) = self.traction_margin(&st, coast, hints);
-        if m_c < 0.0 {
-            // Not even coasting holds the lateral demand (a cornering-limited station).
-            hints.traction = Some((coast, keep_slope));
-            return Edge {
-                ax: coast,
-                axle: Some(axle_c),
-            };
-        }
+        // The least drive the lateral demand allows: coasting, or where
+        // drive (moving load to the rear) opens the lateral margin.
+        let (low, m_low) = if m_c >= 0.0 {
+            (coast, m_c)
+        } else {
+            let mut margin = |x: f64| self.traction_margin(&st, x, hints).0;
+            match feasible_opening(coast, m_c, far, &mut margin) {
+                Some(p) => p,
+                None => {
+                    // No drive holds the lateral demand (a cornering-limited station).
+                    hints.traction = Some((coast, keep_slope));
+                    return Edge {
+                        ax: coast,
+                        axle: Some(axle_c),
+                    };
+                }
+            }
+        };
         let (ax_u, slip_axle) = self.drive_slip_edge(&st, coast, far);
         // Just inside the slip edge, where the saturating tyre's derate is
         // (nearly) zero: if the lateral demand still holds, that is the edge.
@@ -491,7 +552,9 @@ impl VehicleModel {
             last = (t, axle);
             m
         };
-        let (t, slope_t) = edge_search(1.0, m_c, 0.0, m_u, 1e-7, &mut margin);
+        // `low` in t (1 at coasting).
+        let t_low = ((inside - low) / span).clamp(0.0, 1.0).sqrt();
+        let (t, slope_t) = edge_search(t_low, m_low, 0.0, m_u, 1e-7, &mut margin);
         let ax = at(t);
         // The margin's slope in ax for the next search's secant start:
         // dax/dt = -2 span t.
@@ -570,7 +633,18 @@ impl VehicleModel {
     /// The braking edge: most negative road acceleration the tyres allow at
     /// `v` and `ay`, and the axle that saturates first (`None`: both at
     /// once, the ideal distribution). The coasting acceleration when the
-    /// axles cannot even hold the lateral demand.
+    /// axles cannot hold the lateral demand at any braking.
+    ///
+    /// The feasible accelerations need not include coasting: braking moves
+    /// load to the front, so a front-limited axle that cannot hold its
+    /// lateral demand coasting can hold it under light braking (a station
+    /// at its cornering limit, which is where coasting only just holds). The
+    /// edge is then the lower end of that interval, `[a_lo, a_hi]` with
+    /// `a_hi < coast`: the root at which the margin rises with `ax`. A root
+    /// where it falls (`a_hi`) is not an edge. Before, a search could end at
+    /// either end or at coasting, depending on where it started; at such a
+    /// station (roadster, autocross, 2 m, 803 m) the lap moved by 2.6e-4 of
+    /// its time with the capacity search's tolerance.
     pub fn braking_edge(&self, v: f64, ay: f64, cond: &Conditions, hints: &mut Hints) -> Edge {
         let st = self.stage(v, ay, cond);
         let coast = -st.resistance_n / st.meff_kg;
@@ -589,7 +663,15 @@ impl VehicleModel {
                 (margin(x), true)
             })
         });
-        if let Some((ax, slope)) = found {
+        let span = coast - far;
+        if let Some((ax, slope)) = found
+            && slope > 0.0
+            && (coast - ax > NEAR_COAST * span
+                || self
+                    .braking_margin(&st, ax - 0.1 * NEAR_COAST * span, hints)
+                    .0
+                    < 0.0)
+        {
             hints.braking = Some((ax, slope));
             hints.braking_trail.push(v, ax);
             return Edge { ax, axle: last.1 };
@@ -601,30 +683,44 @@ impl VehicleModel {
             m
         };
         let m_c = margin(coast);
-        if m_c < 0.0 {
-            let (_, axle) = self.braking_margin(&st, coast, hints);
-            return Edge { ax: coast, axle };
-        }
+        // A feasible point of the interval, with its margin: just below
+        // coasting where the margin rises there (at a cornering limit, where
+        // coasting's margin is rounding and the interval's upper end is
+        // within rounding of it), else coasting, or where braking opens the
+        // interval when coasting is infeasible.
+        let (near, m_near) = if m_c >= 0.0 {
+            let x1 = coast - NEAR_COAST * (coast - far);
+            let m1 = margin(x1);
+            if m1 > m_c { (x1, m1) } else { (coast, m_c) }
+        } else {
+            match feasible_opening(coast, m_c, far, &mut margin) {
+                Some(p) => p,
+                None => {
+                    let (_, axle) = self.braking_margin(&st, coast, hints);
+                    return Edge { ax: coast, axle };
+                }
+            }
+        };
         // No neighbouring edge: start from the friction circle's estimate,
         // `ax = coast - mu_x (g + DF/m)`, whose margin falls by about the
         // effective mass per m/s^2.
         let mu = self.tyre_front.mu_x.min(self.tyre_rear.mu_x) * cond.grip;
         let guess = coast - mu * (G_MPS2 + self.downforce_n(v) / self.mass_kg);
         let (ax, slope) = match secant_edge(
-            guess.max(far),
+            guess.max(far).min(near),
             st.meff_kg,
             far,
-            coast,
+            near,
             EDGE_TOL_MPS2,
             &mut |x| (margin(x), true),
         ) {
-            Some(found) => found,
-            None => {
+            Some(found) if found.1 > 0.0 => found,
+            _ => {
                 let m_f = margin(far);
                 if m_f >= 0.0 {
                     (far, st.meff_kg)
                 } else {
-                    edge_search(coast, m_c, far, m_f, EDGE_TOL_MPS2, &mut margin)
+                    edge_search(near, m_near, far, m_f, EDGE_TOL_MPS2, &mut margin)
                 }
             }
         };
@@ -752,6 +848,14 @@ fn pair<T>(mut f: impl FnMut(usize) -> T) -> [T; 2] {
     [f(0), f(1)]
 }
 
+/// Fraction of the search range next to coasting in which a warm-started
+/// edge is checked: at a cornering limit the margin there is rounding, and
+/// a root within it may be the upper end of the interval that braking (or
+/// drive) opens rather than the edge. It is the edge if the margin a tenth
+/// of that further on is negative; else the search starts again from a
+/// point of the interval ([`VehicleModel::braking_edge`]).
+const NEAR_COAST: f64 = 1e-3;
+
 /// Tolerance of the longitudinal edges [m/s^2].
 const EDGE_TOL_MPS2: f64 = 1e-6;
 
@@ -812,5 +916,78 @@ fn smaller_margin(
         (mf, Axle::Front)
     } else {
         (mr, Axle::Rear)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::car::{CarSpec, EMBEDDED_CARS};
+
+    /// At a cornering limit (the highest speed coasting holds) the
+    /// margin at coasting is rounding, and braking or drive moves load onto
+    /// the axle that binds, so the feasible accelerations can be an interval
+    /// off coasting. Its edge must not depend on where the search starts:
+    /// the warm starts of a lap's neighbouring stations, a start at coasting
+    /// itself and a cold search all agree, and the edge is the end of the
+    /// interval (the margin is negative just beyond it). Before the edges
+    /// were checked, a start next to coasting could end at the interval's
+    /// near end, and a lap moved by up to 2.6e-4 of its time when a
+    /// tolerance changed (roadster, autocross, 2 m).
+    #[test]
+    fn edges_at_a_cornering_limit_do_not_depend_on_the_start() {
+        let mut islands = 0;
+        for (name, _) in EMBEDDED_CARS {
+            let car = CarSpec::embedded(name).unwrap().build().unwrap();
+            let m = VehicleModel::new(&car);
+            for radius_m in [12.0, 25.0, 50.0, 100.0, 200.0] {
+                let cond = Conditions::flat(1.0 / radius_m);
+                let (v, _) = m.corner_speed(&cond, 120.0, None, &mut Hints::default());
+                let ay = v * v * cond.curvature_per_m;
+                let st = m.stage(v, ay, &cond);
+                let coast = -st.resistance_n / st.meff_kg;
+                let span = m.accel_bound(v, cond.grip);
+                let cold_b = m.braking_edge(v, ay, &cond, &mut Hints::default()).ax;
+                let cold_t = m.traction_edge(v, ay, &cond, &mut Hints::default()).ax;
+                if coast - cold_b > 0.05 * span || cold_t - coast > 0.05 * span {
+                    islands += 1;
+                }
+                for (start, slope) in [
+                    (coast - 1e-9, st.meff_kg),
+                    (coast - 1e-9, -st.meff_kg),
+                    (coast - 1e-3, st.meff_kg),
+                    (coast - 0.3 * span, st.meff_kg),
+                    (cold_b + 0.5, 0.3 * st.meff_kg),
+                ] {
+                    let mut h = Hints {
+                        braking: Some((start, slope)),
+                        ..Hints::default()
+                    };
+                    let b = m.braking_edge(v, ay, &cond, &mut h).ax;
+                    assert!(
+                        (b - cold_b).abs() <= 1e-4,
+                        "{name} R {radius_m} m: braking edge {b} from {start}, {cold_b} cold"
+                    );
+                    let mut h = Hints {
+                        traction: Some((2.0 * coast - start, -slope)),
+                        ..Hints::default()
+                    };
+                    let t = m.traction_edge(v, ay, &cond, &mut h).ax;
+                    assert!(
+                        (t - cold_t).abs() <= 1e-4,
+                        "{name} R {radius_m} m: traction edge {t} from {}, {cold_t} cold",
+                        2.0 * coast - start
+                    );
+                }
+                // Beyond the braking edge the margin is negative; at it, not.
+                let mut h = Hints::default();
+                if cold_b > coast - span + 1e-3 {
+                    assert!(m.braking_margin(&st, cold_b - 1e-3, &mut h).0 < 0.0);
+                }
+                assert!(m.braking_margin(&st, cold_b, &mut h).0 >= -1e-6 * st.meff_kg);
+            }
+        }
+        // The case this test is about occurs among the cars and radii.
+        assert!(islands > 0, "no edge off coasting at a cornering limit");
     }
 }
