@@ -194,9 +194,12 @@ impl LimitSource for Exact<'_> {
 /// within its tolerance, so the cached answer is that edge.
 struct Memo<'a> {
     inner: &'a dyn LimitSource,
-    accel: std::cell::Cell<Option<(f64, Conditions, (f64, Limit))>>,
-    decel: std::cell::Cell<Option<(f64, Conditions, (f64, Limit))>>,
+    accel: std::cell::Cell<Option<Asked>>,
+    decel: std::cell::Cell<Option<Asked>>,
 }
+
+/// A question to a limit source (speed, road) and its answer.
+type Asked = (f64, Conditions, (f64, Limit));
 
 impl<'a> Memo<'a> {
     fn new(inner: &'a dyn LimitSource) -> Memo<'a> {
@@ -209,7 +212,7 @@ impl<'a> Memo<'a> {
 
     #[inline]
     fn cached(
-        slot: &std::cell::Cell<Option<(f64, Conditions, (f64, Limit))>>,
+        slot: &std::cell::Cell<Option<Asked>>,
         v: f64,
         cond: &Conditions,
         f: impl FnOnce() -> (f64, Limit),
