@@ -517,8 +517,17 @@ impl VehicleModel {
         let (low, m_low) = if m_c >= 0.0 {
             (coast, m_c)
         } else {
-            let mut margin = |x: f64| self.traction_margin(&st, x, hints).0;
-            match feasible_opening(coast, m_c, far, &mut margin) {
+            // Drive takes load off the front: a front axle that binds at
+            // coasting binds harder under drive, so only a binding rear is
+            // looked at.
+            let opening = |hints: &mut Hints| {
+                if axle_c == Axle::Front {
+                    return None;
+                }
+                let mut margin = |x: f64| self.traction_margin(&st, x, hints).0;
+                feasible_opening(coast, m_c, far, &mut margin)
+            };
+            match opening(hints) {
                 Some(p) => p,
                 None => {
                     // No drive holds the lateral demand (a cornering-limited station).
@@ -676,13 +685,13 @@ impl VehicleModel {
             hints.braking_trail.push(v, ax);
             return Edge { ax, axle: last.1 };
         }
-        let mut good = (coast, None);
+        let (m_c, axle_c) = self.braking_margin(&st, coast, hints);
+        let mut good = (coast, axle_c);
         let mut margin = |x: f64| {
             let (m, axle) = self.braking_margin(&st, x, hints);
             good = (x, axle);
             m
         };
-        let m_c = margin(coast);
         // A feasible point of the interval, with its margin: just below
         // coasting where the margin rises there (at a cornering limit, where
         // coasting's margin is rounding and the interval's upper end is
@@ -693,11 +702,20 @@ impl VehicleModel {
             let m1 = margin(x1);
             if m1 > m_c { (x1, m1) } else { (coast, m_c) }
         } else {
-            match feasible_opening(coast, m_c, far, &mut margin) {
+            // Braking takes load off the rear: only a binding front (or
+            // both, under ideal distribution) can gain.
+            let opening = if axle_c == Some(Axle::Rear) {
+                None
+            } else {
+                feasible_opening(coast, m_c, far, &mut margin)
+            };
+            match opening {
                 Some(p) => p,
                 None => {
-                    let (_, axle) = self.braking_margin(&st, coast, hints);
-                    return Edge { ax: coast, axle };
+                    return Edge {
+                        ax: coast,
+                        axle: axle_c,
+                    };
                 }
             }
         };
