@@ -500,36 +500,42 @@ mod tests {
         (c.sum(x), x)
     }
 
-    #[test]
-    fn capacity_is_the_peak_of_the_sum_to_1e9() {
+    /// The front axle of each embedded car from equal loads to an inner
+    /// wheel nearly lifting, with camber and unequal derates (a limited-slip
+    /// axle under drive): `f(name, split, scale, curves)`.
+    fn for_each_test_axle(mut f: impl FnMut(&str, f64, [f64; 2], AxleCurves)) {
         for name in ["gt3", "roadster", "formula-student", "single-seater"] {
             let car = CarSpec::embedded(name).unwrap().build().unwrap();
             let t = car
                 .tyre_front
                 .at_pressure(car.setup.tyre_pressure_front_bar);
             let fz0 = car.mass.total_kg * 9.80665 / 4.0;
-            // From equal loads to an inner wheel nearly lifting, with camber
-            // and unequal derates (a limited-slip axle under drive).
             for (k, &split) in [0.0, 0.3, 0.6, 0.9, 0.98].iter().enumerate() {
                 for scale in [[1.0, 1.0], [0.6, 0.95], [0.2, 1.0]] {
                     let fz = [fz0 * (1.0 - split), fz0 * (1.0 + split)];
                     let cam = [-3.0 + k as f64, -1.0 - k as f64];
-                    let c = AxleCurves::new(&t, fz, cam, scale);
-                    let got = c.capacity_from(None);
-                    let (f, _) = dense_peak(&c);
-                    assert!(
-                        (got.force_n - f).abs() <= 1e-9 * f,
-                        "{name} split {split} scale {scale:?}: {} vs {f} ({:e})",
-                        got.force_n,
-                        (got.force_n - f) / f
-                    );
-                    assert!((c.sum(got.alpha_rad) - f).abs() <= 1e-9 * f);
-                    // A hint anywhere gives the same peak.
-                    let h = c.capacity_from(Some(got.alpha_rad * 1.3));
-                    assert!((h.force_n - f).abs() <= 1e-9 * f);
+                    f(name, split, scale, AxleCurves::new(&t, fz, cam, scale));
                 }
             }
         }
+    }
+
+    #[test]
+    fn capacity_is_the_peak_of_the_sum_to_1e9() {
+        for_each_test_axle(|name, split, scale, c| {
+            let got = c.capacity_from(None);
+            let (f, _) = dense_peak(&c);
+            assert!(
+                (got.force_n - f).abs() <= 1e-9 * f,
+                "{name} split {split} scale {scale:?}: {} vs {f} ({:e})",
+                got.force_n,
+                (got.force_n - f) / f
+            );
+            assert!((c.sum(got.alpha_rad) - f).abs() <= 1e-9 * f);
+            // A hint anywhere gives the same peak.
+            let h = c.capacity_from(Some(got.alpha_rad * 1.3));
+            assert!((h.force_n - f).abs() <= 1e-9 * f);
+        });
     }
 
     /// A lap's searches start at the last station's peak, so most stop
@@ -539,40 +545,28 @@ mod tests {
     /// stop of 1e-3, which is why the stop is 5e-4).
     #[test]
     fn capacity_from_a_near_hint_is_the_peak_to_1e9() {
-        for name in ["gt3", "roadster", "formula-student", "single-seater"] {
-            let car = CarSpec::embedded(name).unwrap().build().unwrap();
-            let t = car
-                .tyre_front
-                .at_pressure(car.setup.tyre_pressure_front_bar);
-            let fz0 = car.mass.total_kg * 9.80665 / 4.0;
-            for (k, &split) in [0.0, 0.3, 0.6, 0.9, 0.98].iter().enumerate() {
-                for scale in [[1.0, 1.0], [0.6, 0.95], [0.2, 1.0]] {
-                    let fz = [fz0 * (1.0 - split), fz0 * (1.0 + split)];
-                    let cam = [-3.0 + k as f64, -1.0 - k as f64];
-                    let c = AxleCurves::new(&t, fz, cam, scale);
-                    // The peak to rounding: Newton steps from the search's answer.
-                    let mut a = c.capacity_from(None).alpha_rad;
-                    for _ in 0..20 {
-                        let (_, d1, d2) = c.sum2(a);
-                        if d2 < 0.0 {
-                            a -= d1 / d2;
-                        }
-                    }
-                    let f = c.sum(a);
-                    for r in [0.1, 0.3, 0.6, 1.0, 2.0, 4.0] {
-                        for side in [-1.0, 1.0] {
-                            let h = c.capacity_from(Some(a * (1.0 + side * r * PEAK_TOL)));
-                            assert!(
-                                (h.force_n - f).abs() <= 1e-9 * f,
-                                "{name} split {split} scale {scale:?} hint {}: {:e}",
-                                side * r,
-                                (h.force_n - f) / f
-                            );
-                        }
-                    }
+        for_each_test_axle(|name, split, scale, c| {
+            // The peak to rounding: Newton steps from the search's answer.
+            let mut a = c.capacity_from(None).alpha_rad;
+            for _ in 0..20 {
+                let (_, d1, d2) = c.sum2(a);
+                if d2 < 0.0 {
+                    a -= d1 / d2;
                 }
             }
-        }
+            let f = c.sum(a);
+            for r in [0.1, 0.3, 0.6, 1.0, 2.0, 4.0] {
+                for side in [-1.0, 1.0] {
+                    let h = c.capacity_from(Some(a * (1.0 + side * r * PEAK_TOL)));
+                    assert!(
+                        (h.force_n - f).abs() <= 1e-9 * f,
+                        "{name} split {split} scale {scale:?} hint {}: {:e}",
+                        side * r,
+                        (h.force_n - f) / f
+                    );
+                }
+            }
+        });
     }
 
     #[test]

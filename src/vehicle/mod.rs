@@ -1390,17 +1390,23 @@ mod tests {
     /// the full search per entry built, entry for entry, on every shipped
     /// car and on edited gearings, and the sweep agrees with the search at
     /// steps other than the table's too.
+    /// The car's model's gear table is the search per entry.
+    fn assert_gear_table_is_the_search(car: &Car, what: &str) {
+        let m = VehicleModel::new(car);
+        let (p, r) = (&car.powertrain, car.tyre_rear.radius_m);
+        assert_eq!(
+            m.gear_table,
+            gear_table_by_search(p, r, GEAR_TABLE_STEP_MPS, m.gear_table.len()),
+            "{what}"
+        );
+    }
+
     #[test]
     fn gear_table_sweep_is_the_full_search() {
         let mut tables = 0;
         for (name, car) in shipped_cars() {
-            let m = VehicleModel::new(&car);
+            assert_gear_table_is_the_search(&car, &name);
             let (p, r) = (&car.powertrain, car.tyre_rear.radius_m);
-            assert_eq!(
-                m.gear_table,
-                gear_table_by_search(p, r, GEAR_TABLE_STEP_MPS, m.gear_table.len()),
-                "{name}"
-            );
             for (what, q, r) in edited_gearings(p, r) {
                 let n = (q.max_speed_mps(r) / GEAR_TABLE_STEP_MPS).ceil() as usize + 2;
                 let table = gear_table(&q, r);
@@ -1484,13 +1490,7 @@ mod tests {
                     spec.set(k, crate::car::parse_value(v)).unwrap();
                 }
                 let car = spec.build().unwrap();
-                let m = VehicleModel::new(&car);
-                let (p, r) = (&car.powertrain, car.tyre_rear.radius_m);
-                assert_eq!(
-                    m.gear_table,
-                    gear_table_by_search(p, r, GEAR_TABLE_STEP_MPS, m.gear_table.len()),
-                    "{name} {set:?}"
-                );
+                assert_gear_table_is_the_search(&car, &format!("{name} {set:?}"));
             }
         }
     }
