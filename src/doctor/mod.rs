@@ -1052,9 +1052,13 @@ fn delta(a: &PhaseBalance, b: &PhaseBalance) -> PhaseBalance {
     }
 }
 
-/// `f` over `items` in parallel (scoped threads, one chunk per core, at
-/// most 4), in order.
+/// `f` over `items` in parallel (scoped threads, one per core, at most 4),
+/// in order. Each thread takes the next item as it finishes one: a
+/// diagnosis's items cost 0 (advice only) to about 3 ms (a sized remedy),
+/// so fixed chunks left one thread with six sized remedies and the other
+/// with three.
 fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1)
@@ -1063,18 +1067,30 @@ fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> 
     if threads <= 1 {
         return items.iter().map(&f).collect();
     }
-    let chunk = items.len().div_ceil(threads);
-    let f = &f;
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = items
-            .chunks(chunk)
-            .map(|part| scope.spawn(move || part.iter().map(f).collect::<Vec<R>>()))
+    let next = AtomicUsize::new(0);
+    let (f, next) = (&f, &next);
+    let mut done: Vec<(usize, R)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(move || {
+                    let mut out = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(item) = items.get(i) else {
+                            return out;
+                        };
+                        out.push((i, f(item)));
+                    }
+                })
+            })
             .collect();
         handles
             .into_iter()
             .flat_map(|h| h.join().expect("doctor worker thread panicked"))
             .collect()
-    })
+    });
+    done.sort_unstable_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, r)| r).collect()
 }
 
 /// What a remedy job needs besides its plan.
@@ -1536,4 +1552,38 @@ pub fn detect_details(lap: &Lap) -> Vec<Detection> {
 /// Complaints a simulated lap shows, most pronounced first.
 pub fn detect(lap: &Lap) -> Vec<String> {
     detect_details(lap).into_iter().map(|d| d.id).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::par_map;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// Every item is mapped exactly once and the results keep the items'
+    /// order, whatever thread took each item and however long it took.
+    #[test]
+    fn par_map_maps_each_item_once_in_order() {
+        for n in [0usize, 1, 2, 3, 12, 101] {
+            let items: Vec<usize> = (0..n).collect();
+            let calls: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+            let out = par_map(&items, |&i| {
+                calls[i].fetch_add(1, Ordering::Relaxed);
+                // Uneven work: the first third costs far more than the rest.
+                let spins = if i < n / 3 { 200_000 } else { 10 };
+                let mut x = i as u64;
+                for _ in 0..spins {
+                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                }
+                (i * i, x)
+            });
+            assert_eq!(out.len(), n);
+            for (i, (sq, _)) in out.iter().enumerate() {
+                assert_eq!(*sq, i * i, "n {n}: result {i} out of order");
+            }
+            assert!(
+                calls.iter().all(|c| c.load(Ordering::Relaxed) == 1),
+                "n {n}"
+            );
+        }
+    }
 }
