@@ -1056,7 +1056,10 @@ fn delta(a: &PhaseBalance, b: &PhaseBalance) -> PhaseBalance {
 /// in order. Each thread takes the next item as it finishes one: a
 /// diagnosis's items cost 0 (advice only) to about 3 ms (a sized remedy),
 /// so fixed chunks left one thread with six sized remedies and the other
-/// with three.
+/// with three. Not rayon (which `study` uses): `par_iter().with_max_len(1)`
+/// here measured 1.5-2.5 ms slower a `mid-understeer` diagnosis (criterion,
+/// alternating runs, 21.4-23.1 against 19.6-20.5 ms), perhaps its idle
+/// workers spinning beside the next diagnosis's sequential baseline lap.
 fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let threads = std::thread::available_parallelism()
