@@ -1386,10 +1386,6 @@ mod tests {
         out
     }
 
-    /// The gear table from [`Powertrain::best_gears`]' sweep is the one
-    /// the full search per entry built, entry for entry, on every shipped
-    /// car and on edited gearings, and the sweep agrees with the search at
-    /// steps other than the table's too.
     /// The car's model's gear table is the search per entry.
     fn assert_gear_table_is_the_search(car: &Car, what: &str) {
         let m = VehicleModel::new(car);
@@ -1401,6 +1397,10 @@ mod tests {
         );
     }
 
+    /// The gear table from [`Powertrain::best_gears`]' sweep is the one
+    /// the full search per entry built, entry for entry, on every shipped
+    /// car and on edited gearings, and the sweep agrees with the search at
+    /// steps other than the table's too.
     #[test]
     fn gear_table_sweep_is_the_full_search() {
         let mut tables = 0;
